@@ -1,0 +1,170 @@
+"""Tustin discretization of low-order continuous transfer functions.
+
+A thin layer over `scipy.signal.bilinear`: it validates the continuous
+transfer function, applies optional frequency prewarping, and packs the
+result into the fixed 5-vector that the compiled kernels of
+`twoinertia.blocks` consume.
+
+Coefficient layout
+------------------
+``coef = [b0, b1, b2, a1, a2]`` (float64) for
+
+    H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2),
+
+i.e. ``a0`` normalised to 1. Orders 0 and 1 are zero-padded, so one layout
+holds every proper transfer function of order <= 2. The paper discretizes
+all controllers by Tustin conversion at 2 kHz (Section V).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import control
+import numpy as np
+from scipy import signal
+
+from twoinertia.params import ParameterError, check_positive
+
+__all__ = ["MAX_ORDER", "N_COEF", "to_control", "tustin"]
+
+MAX_ORDER = 2
+"""Highest continuous transfer-function order the coefficient layout holds."""
+
+N_COEF = 5
+"""Length of a coefficient vector ``[b0, b1, b2, a1, a2]``."""
+
+
+def _polynomial(name: str, p: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Return ``p`` as a 1-D float array in descending powers of s, leading zeros removed."""
+    arr = np.atleast_1d(np.asarray(p, dtype=np.float64))
+    if arr.ndim != 1 or arr.size == 0:
+        raise ParameterError(
+            f"{name} must be a 1-D sequence of coefficients in descending powers of s, got {p!r}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} coefficients must be finite, got {p!r}")
+    return np.trim_zeros(arr, "f")
+
+
+def tustin(
+    num: Sequence[float] | np.ndarray,
+    den: Sequence[float] | np.ndarray,
+    dt: float,
+    prewarp_Hz: float | None = None,
+) -> np.ndarray:
+    """Discretize ``num(s)/den(s)`` by the Tustin (bilinear) transform.
+
+    Parameters
+    ----------
+    num, den : sequence of float
+        Numerator and denominator coefficients in descending powers of s
+        (SI units of the transfer function). Proper: ``deg num <= deg den <= 2``.
+    dt : float
+        Sampling period [s], > 0.
+    prewarp_Hz : float, optional
+        Prewarp frequency [Hz], in (0, 1/(2 dt)). When given, the discrete
+        response equals the continuous one exactly at this frequency.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[b0, b1, b2, a1, a2]`` (see the module docstring).
+
+    Raises
+    ------
+    ParameterError
+        If the transfer function is improper, of order > 2, has a zero
+        denominator, or has a pole at ``s = 2/dt`` (mapped to z = infinity);
+        if ``dt`` or ``prewarp_Hz`` is out of range.
+
+    Notes
+    -----
+    Tustin maps ``s = (2/dt) (z - 1)/(z + 1)``. Prewarping at ``w0 = 2 pi f0``
+    replaces ``2/dt`` by ``w0 / tan(w0 dt / 2)``, which is the same bilinear
+    map with the scaled sampling rate ``fs' = w0 / (2 tan(w0 dt / 2))``
+    passed to `scipy.signal.bilinear`.
+    """
+    dt = check_positive("dt", dt, "s")
+    b = _polynomial("num", num)
+    a = _polynomial("den", den)
+    if a.size == 0:
+        raise ParameterError(f"den must not be identically zero, got {den!r}")
+    if a.size - 1 > MAX_ORDER:
+        raise ParameterError(
+            f"den has degree {a.size - 1}; only orders <= {MAX_ORDER} are supported "
+            "(split the transfer function into a cascade of second-order sections)"
+        )
+    if b.size > a.size:
+        raise ParameterError(
+            f"transfer function is improper: deg num = {b.size - 1} > deg den = {a.size - 1}; "
+            "add a low-pass factor (e.g. a pseudo-differential) to make it proper"
+        )
+
+    fs = 1.0 / dt
+    if prewarp_Hz is not None:
+        f0 = check_positive("prewarp_Hz", prewarp_Hz, "Hz")
+        if not f0 < 0.5 / dt:
+            raise ParameterError(
+                f"prewarp_Hz must be below the Nyquist frequency 1/(2 dt) = {0.5 / dt:g} Hz, "
+                f"got {f0!r}"
+            )
+        w0 = 2.0 * math.pi * f0
+        fs = w0 / (2.0 * math.tan(w0 * dt / 2.0))
+
+    # a0 of the discrete denominator is den evaluated at s = 2 fs; zero means a pole at z = inf.
+    a0 = np.polyval(a, 2.0 * fs)
+    if abs(a0) <= 1e-12 * np.sum(np.abs(a) * (2.0 * fs) ** np.arange(a.size - 1, -1, -1)):
+        raise ParameterError(
+            f"den has a root at s = 2/dt = {2.0 * fs:g} rad/s, which Tustin maps to z = infinity; "
+            "change dt or the pole"
+        )
+
+    coef = np.zeros(N_COEF)
+    if b.size == 0:
+        return coef  # the zero transfer function
+    bz, az = signal.bilinear(b, a, fs=fs)
+    n = az.size
+    coef[:n] = bz[-n:] if bz.size >= n else np.pad(bz, (n - bz.size, 0))
+    coef[MAX_ORDER + 1 : MAX_ORDER + n] = az[1:]
+    return coef
+
+
+def _discrete_order(coef: np.ndarray) -> int:
+    """Smallest order n such that ``coef`` holds no nonzero term beyond z^-n."""
+    b, a = coef[:3], np.concatenate(([1.0], coef[3:]))
+    for n in (2, 1):
+        if b[n] != 0.0 or a[n] != 0.0:
+            return n
+    return 0
+
+
+def to_control(coef: Sequence[float] | np.ndarray, dt: float | bool) -> control.TransferFunction:
+    """Return the python-control discrete transfer function of ``coef``.
+
+    Parameters
+    ----------
+    coef : sequence of float
+        ``[b0, b1, b2, a1, a2]`` (see the module docstring).
+    dt : float or True
+        Sampling period [s], > 0, or ``True`` for a discrete system of
+        unspecified period (python-control's convention).
+
+    Returns
+    -------
+    control.TransferFunction
+        ``H(z)`` in positive powers of z, with trailing zero terms of the
+        padded layout removed so no spurious pole/zero at z = 0 appears.
+    """
+    c = np.asarray(coef, dtype=np.float64)
+    if c.shape != (N_COEF,) or not np.all(np.isfinite(c)):
+        raise ParameterError(
+            f"coef must be {N_COEF} finite floats [b0, b1, b2, a1, a2], got {coef!r}"
+        )
+    if dt is not True:
+        dt = check_positive("dt", dt, "s")
+    n = _discrete_order(c)
+    num = c[: n + 1]
+    den = np.concatenate(([1.0], c[3 : 3 + n]))
+    return control.tf(num, den, dt)

@@ -1,0 +1,590 @@
+"""Scalar metrics of sampled traces: RMS errors, reversal behaviour, peaks, step response.
+
+Every function takes a time vector ``t`` [s] and one or more signals sampled on it
+(torques in N m unless stated). Conventions shared by all functions:
+
+* ``t`` is one-dimensional, finite, strictly increasing and uniformly spaced
+  (``dt = (t[-1] - t[0]) / (n - 1)``; every step within ``1e-6 * dt`` of it), with
+  at least 2 samples. Signals are one-dimensional, finite and as long as ``t``.
+  Violations raise :class:`~twoinertia.params.ParameterError` (a ``ValueError``)
+  naming the argument.
+* Windows ``[t_start, t_end]`` are closed and select the samples whose time lies in
+  them; ``None`` means the start or end of the record. A window that selects too
+  few samples for the metric is an argument error and raises.
+* A metric that the data cannot define although the arguments are valid (no
+  reversal in the record, a response that never settles, a window after a
+  reversal that runs past the end of the record) is returned as NaN; each
+  docstring lists its NaN cases. No warnings are emitted.
+
+Reversals
+---------
+The paper (Sections IV-B and V-B, Figs. 9, 12, 13) speaks of the "reversal points"
+of a sinusoidal joint-torque reference, where "the response sticks to 0 Nm" until
+the motor side has crossed the backlash gap. The gap is traversed when the
+transmitted torque changes sign, i.e. where the torque *reference* crosses zero,
+not at its extrema (at an extremum the torque keeps its sign and the gears stay
+in contact). :func:`reversal_times` therefore returns the zero crossings of the
+reference.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from twoinertia.params import ParameterError
+
+__all__ = [
+    "rms_error",
+    "rms_after",
+    "rms_estimation_error",
+    "reversal_times",
+    "max_error_after_reversal",
+    "max_error_after_reversal_per_reversal",
+    "stuck_time",
+    "stuck_time_per_reversal",
+    "peak_abs",
+    "peak_abs_around_reversals",
+    "step_metrics",
+]
+
+FloatArray = NDArray[np.float64]
+
+# Relative tolerance on the spacing of ``t`` (fraction of dt); np.arange/linspace grids
+# deviate by ~1e-12 relative, logged data with jitter beyond this is rejected.
+_UNIFORM_RTOL = 1e-6
+# Slack (fraction of dt) when deciding whether a window ends inside the record, so that
+# a window ending exactly on the last sample is not lost to rounding.
+_EDGE_SLACK = 1e-9
+
+
+def _as_signal(name: str, x: Any) -> FloatArray:
+    try:
+        arr = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{name} must be an array of real numbers: {exc}") from None
+    if arr.ndim != 1:
+        raise ParameterError(f"{name} must be one-dimensional, got shape {arr.shape}")
+    if arr.size < 2:
+        raise ParameterError(f"{name} must have at least 2 samples, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.flatnonzero(~np.isfinite(arr))[0])
+        raise ParameterError(f"{name} must be finite, got {arr[bad]!r} at index {bad}")
+    return arr
+
+
+def _as_time(t: Any) -> tuple[FloatArray, float]:
+    tt = _as_signal("t", t)
+    steps = np.diff(tt)
+    if not np.all(steps > 0.0):
+        raise ParameterError("t must be strictly increasing")
+    dt = float((tt[-1] - tt[0]) / (tt.size - 1))
+    if np.max(np.abs(steps - dt)) > _UNIFORM_RTOL * dt:
+        raise ParameterError(
+            f"t must be uniformly spaced (dt = {dt!r} s; worst step deviates by "
+            f"{float(np.max(np.abs(steps - dt)))!r} s)"
+        )
+    return tt, dt
+
+
+def _traces(t: Any, **signals: Any) -> tuple[FloatArray, float, list[FloatArray]]:
+    tt, dt = _as_time(t)
+    out = []
+    for name, x in signals.items():
+        arr = _as_signal(name, x)
+        if arr.size != tt.size:
+            raise ParameterError(f"{name} has {arr.size} samples but t has {tt.size}")
+        out.append(arr)
+    return tt, dt, out
+
+
+def _window(
+    t: FloatArray, t_start: float | None, t_end: float | None, min_samples: int
+) -> NDArray[np.bool_]:
+    lo = float(t[0]) if t_start is None else _check_real("t_start", t_start)
+    hi = float(t[-1]) if t_end is None else _check_real("t_end", t_end)
+    if hi < lo:
+        raise ParameterError(f"t_end ({hi!r} s) must be >= t_start ({lo!r} s)")
+    mask = (t >= lo) & (t <= hi)
+    n = int(np.count_nonzero(mask))
+    if n < min_samples:
+        raise ParameterError(
+            f"window [t_start, t_end] = [{lo!r}, {hi!r}] s holds {n} samples of t "
+            f"(record [{float(t[0])!r}, {float(t[-1])!r}] s); at least {min_samples} are needed"
+        )
+    return mask
+
+
+def _check_real(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float, or raise ParameterError naming ``name``."""
+    if isinstance(value, bool):
+        raise ParameterError(f"{name} must be a real number, got bool {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"{name} must be a real number, got {type(value).__name__} {value!r}"
+        ) from None
+    if not math.isfinite(v):
+        raise ParameterError(f"{name} must be finite, got {v!r}")
+    return v
+
+
+def _check_positive(name: str, value: Any, unit: str) -> float:
+    v = _check_real(name, value)
+    if not v > 0.0:
+        raise ParameterError(f"{name} must be > 0 {unit}, got {v!r}")
+    return v
+
+
+def _rms(t: FloatArray, e: FloatArray) -> float:
+    # Trapezoidal time average of e^2: the continuous-time RMS over the span of the
+    # selected samples, independent of whether an endpoint sample is counted once or not.
+    e2 = e * e
+    integral = float(np.sum(0.5 * (e2[1:] + e2[:-1]) * np.diff(t)))
+    return math.sqrt(integral / float(t[-1] - t[0]))
+
+
+def rms_error(
+    t: Any, y: Any, ref: Any, t_start: float | None = None, t_end: float | None = None
+) -> float:
+    """Root-mean-square tracking error of ``y`` against ``ref``.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    y, ref : array_like, shape (n,)
+        Response and reference [N m] (any unit; the result has the same unit).
+    t_start, t_end : float, optional
+        Closed evaluation window [s]; default the whole record.
+
+    Returns
+    -------
+    float
+        RMS of ``y - ref`` [N m].
+
+    Raises
+    ------
+    ParameterError
+        Invalid traces, or a window holding fewer than 2 samples.
+
+    Notes
+    -----
+    With ``e = y - ref`` and the selected samples ``t_a .. t_b``,
+
+    .. math:: \\mathrm{RMS} = \\sqrt{\\frac{1}{t_b - t_a}\\int_{t_a}^{t_b} e^2\\,dt}
+
+    with the integral by the trapezoidal rule. For a sine of amplitude ``A`` over a
+    whole number of periods this is exactly ``A / sqrt(2)`` on any uniform grid.
+    """
+    tt, _, (yy, rr) = _traces(t, y=y, ref=ref)
+    mask = _window(tt, t_start, t_end, min_samples=2)
+    return _rms(tt[mask], yy[mask] - rr[mask])
+
+
+def rms_after(t: Any, err: Any, t_start: float, t_end: float | None = None) -> float:
+    """RMS of an error trace from ``t_start`` on, e.g. after a load-side disturbance.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    err : array_like, shape (n,)
+        Error trace [N m], e.g. ``T_s - T_s_ref`` or ``T_L - T_L_ref``.
+    t_start : float
+        Start of the closed window [s], e.g. the disturbance time (0.30 s in Fig. 10).
+    t_end : float, optional
+        End of the window [s]; default the end of the record.
+
+    Returns
+    -------
+    float
+        RMS of ``err`` over ``[t_start, t_end]`` [N m], as in :func:`rms_error`.
+    """
+    tt, _, (ee,) = _traces(t, err=err)
+    mask = _window(tt, _check_real("t_start", t_start), t_end, min_samples=2)
+    return _rms(tt[mask], ee[mask])
+
+
+def rms_estimation_error(
+    t: Any,
+    estimate: Any,
+    measured: Any,
+    t_start: float | None = None,
+    t_end: float | None = None,
+) -> float:
+    """RMS difference between an estimated and a measured torque (e.g. RFOB vs sensor).
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    estimate, measured : array_like, shape (n,)
+        Estimated torque (``T_s_hat``) and measured torque [N m].
+    t_start, t_end : float, optional
+        Closed evaluation window [s]; default the whole record.
+
+    Returns
+    -------
+    float
+        RMS of ``estimate - measured`` [N m], as in :func:`rms_error`.
+    """
+    tt, _, (ee, mm) = _traces(t, estimate=estimate, measured=measured)
+    mask = _window(tt, t_start, t_end, min_samples=2)
+    return _rms(tt[mask], ee[mask] - mm[mask])
+
+
+def _reversals(t: FloatArray, ref: FloatArray) -> FloatArray:
+    nz = np.flatnonzero(ref != 0.0)
+    if nz.size < 2:
+        return np.empty(0)
+    # Consecutive non-zero samples (possibly with exact zeros between them) of opposite sign.
+    a, b = nz[:-1], nz[1:]
+    flip = np.sign(ref[a]) != np.sign(ref[b])
+    a, b = a[flip], b[flip]
+    adjacent = b == a + 1
+    times = np.empty(a.size)
+    # Linear interpolation between a strictly positive and a strictly negative sample.
+    ra, rb = ref[a[adjacent]], ref[b[adjacent]]
+    ta, tb = t[a[adjacent]], t[b[adjacent]]
+    times[adjacent] = ta + (tb - ta) * ra / (ra - rb)
+    # The reference rests exactly at zero in between: it reaches zero at the first zero sample.
+    times[~adjacent] = t[a[~adjacent] + 1]
+    return times
+
+
+def reversal_times(t: Any, ref: Any) -> FloatArray:
+    """Times at which the torque reference reverses, i.e. crosses zero.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    ref : array_like, shape (n,)
+        Joint-torque reference [N m]. Use the noise-free reference, not a measured
+        torque: every sign change counts, there is no hysteresis.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        Reversal times [s], increasing; empty if the reference never changes sign.
+
+    Notes
+    -----
+    A reversal is a change of sign between two successive non-zero samples of
+    ``ref`` (samples exactly zero carry no sign and are skipped). Between adjacent
+    samples of opposite sign the time is found by linear interpolation; when the
+    reference rests exactly at zero in between, it is the time of the first zero
+    sample (where the reference reaches zero). Touching zero and returning to the
+    same sign, and a start or end at zero, are not reversals. Zero crossings rather
+    than extrema are used because the backlash gap is traversed where the
+    transmitted torque changes sign (module docstring; Figs. 9 and 12 of the paper).
+    For ``sin(2 pi f t)`` the reversals are ``k / (2 f)``, ``k = 1, 2, ...``.
+    """
+    tt, _, (rr,) = _traces(t, ref=ref)
+    return _reversals(tt, rr)
+
+
+def max_error_after_reversal_per_reversal(
+    t: Any, y: Any, ref: Any, window_s: float = 0.05
+) -> FloatArray:
+    """Largest tracking error in a window after each reversal.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    y, ref : array_like, shape (n,)
+        Joint-torque response and reference [N m].
+    window_s : float, optional
+        Window length after each reversal [s], > 0. Default 0.05 s.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        For each reversal ``t_r`` of :func:`reversal_times`, ``max |y - ref|`` over
+        the samples in ``[t_r, t_r + window_s]`` [N m]. NaN where that window runs
+        past the end of the record (its maximum would be underestimated).
+        Windows may overlap the next reversal; they are not clipped.
+    """
+    tt, dt, (yy, rr) = _traces(t, y=y, ref=ref)
+    w = _check_positive("window_s", window_s, "s")
+    err = np.abs(yy - rr)
+    revs = _reversals(tt, rr)
+    out = np.full(revs.size, np.nan)
+    for i, t_r in enumerate(revs):
+        if t_r + w > tt[-1] + _EDGE_SLACK * dt:
+            continue
+        mask = (tt >= t_r) & (tt <= t_r + w)
+        if np.any(mask):
+            out[i] = float(np.max(err[mask]))
+    return out
+
+
+def max_error_after_reversal(t: Any, y: Any, ref: Any, window_s: float = 0.05) -> float:
+    """Largest tracking error after any reversal [N m].
+
+    The maximum over reversals of :func:`max_error_after_reversal_per_reversal`,
+    i.e. ``max |y - ref|`` over all windows ``[t_r, t_r + window_s]`` that end
+    inside the record. NaN if there is no such window (no reversal, or only one too
+    close to the end of the record).
+    """
+    per = max_error_after_reversal_per_reversal(t, y, ref, window_s)
+    ok = per[np.isfinite(per)]
+    return float(np.max(ok)) if ok.size else math.nan
+
+
+def stuck_time_per_reversal(
+    t: Any, y: Any, ref: Any, band_Nm: float, window_s: float
+) -> FloatArray:
+    """Time the response stays stuck near 0 N m after each reversal.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    y, ref : array_like, shape (n,)
+        Joint-torque response and reference [N m].
+    band_Nm : float
+        Half-width of the band around 0 N m counted as "stuck" [N m], > 0.
+    window_s : float
+        Length of the window examined after each reversal [s], > 0.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        For each reversal ``t_r`` of :func:`reversal_times`, the stuck time [s].
+        NaN where the window ends past the end of the record.
+
+    Notes
+    -----
+    The window after reversal ``t_r`` is ``W = [t_r, min(t_r + window_s, t_next))``
+    with ``t_next`` the next reversal (so a sample is never counted twice). The
+    stuck time is the measure of
+
+    .. math:: \\{t \\in W : |y(t)| \\le b \\ \\text{and}\\ |ref(t)| > b\\}
+
+    with ``b = band_Nm``: the time the response sits at zero torque although the
+    reference has already moved out of the band (the sticking of Figs. 9 and 12 while
+    the motor side crosses the gap). The set need not be contiguous, so a lagging
+    response that reaches zero late is still counted. Each sample ``t_k`` in ``W``
+    stands for ``[t_k, t_k + dt)``, so the result is a multiple of ``dt`` and is
+    accurate to about one sample.
+    """
+    tt, dt, (yy, rr) = _traces(t, y=y, ref=ref)
+    b = _check_positive("band_Nm", band_Nm, "N m")
+    w = _check_positive("window_s", window_s, "s")
+    stuck = (np.abs(yy) <= b) & (np.abs(rr) > b)
+    revs = _reversals(tt, rr)
+    out = np.full(revs.size, np.nan)
+    for i, t_r in enumerate(revs):
+        end = t_r + w
+        if i + 1 < revs.size and revs[i + 1] < end:
+            end = revs[i + 1]
+        elif end > tt[-1] + _EDGE_SLACK * dt:
+            continue
+        mask = (tt >= t_r) & (tt < end)
+        out[i] = dt * float(np.count_nonzero(stuck & mask))
+    return out
+
+
+def stuck_time(t: Any, y: Any, ref: Any, band_Nm: float, window_s: float) -> float:
+    """Mean stuck time over reversals [s].
+
+    The mean of the finite entries of :func:`stuck_time_per_reversal` (see there for
+    the definition). NaN if no reversal has a complete window in the record.
+    """
+    per = stuck_time_per_reversal(t, y, ref, band_Nm, window_s)
+    ok = per[np.isfinite(per)]
+    return float(np.mean(ok)) if ok.size else math.nan
+
+
+def peak_abs(t: Any, x: Any, t_start: float | None = None, t_end: float | None = None) -> float:
+    """Peak absolute value of a signal, e.g. the peak motor torque [N m].
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    x : array_like, shape (n,)
+        Signal [N m] (any unit; the result has the same unit).
+    t_start, t_end : float, optional
+        Closed window [s]; default the whole record.
+
+    Returns
+    -------
+    float
+        ``max |x|`` over the samples in the window.
+
+    Raises
+    ------
+    ParameterError
+        Invalid traces, or a window holding no sample.
+    """
+    tt, _, (xx,) = _traces(t, x=x)
+    mask = _window(tt, t_start, t_end, min_samples=1)
+    return float(np.max(np.abs(xx[mask])))
+
+
+def peak_abs_around_reversals(t: Any, x: Any, ref: Any, half_window_s: float) -> FloatArray:
+    """Peak absolute value of a signal around each reversal of the reference.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    x : array_like, shape (n,)
+        Signal, e.g. the motor torque [N m].
+    ref : array_like, shape (n,)
+        Joint-torque reference whose zero crossings are the reversals [N m].
+    half_window_s : float
+        Half-width of the window centred on each reversal [s], > 0.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        For each reversal ``t_r`` of :func:`reversal_times`, ``max |x|`` over the
+        samples in ``[t_r - half_window_s, t_r + half_window_s]``. NaN where the
+        window extends before the start or past the end of the record. Use
+        ``np.nanmax`` for the peak over all reversals (e.g. the compensation spike
+        of Fig. 14).
+    """
+    tt, dt, (xx, rr) = _traces(t, x=x, ref=ref)
+    h = _check_positive("half_window_s", half_window_s, "s")
+    ax = np.abs(xx)
+    revs = _reversals(tt, rr)
+    out = np.full(revs.size, np.nan)
+    slack = _EDGE_SLACK * dt
+    for i, t_r in enumerate(revs):
+        if t_r - h < tt[0] - slack or t_r + h > tt[-1] + slack:
+            continue
+        mask = (tt >= t_r - h) & (tt <= t_r + h)
+        if np.any(mask):
+            out[i] = float(np.max(ax[mask]))
+    return out
+
+
+def _first_crossing(t: FloatArray, s: FloatArray, level: float) -> float:
+    """First time the increasing-direction crossing of ``level`` by ``s``, interpolated."""
+    above = np.flatnonzero(s >= level)
+    if above.size == 0:
+        return math.nan
+    k = int(above[0])
+    if k == 0:
+        return float(t[0])
+    return float(t[k - 1] + (t[k] - t[k - 1]) * (level - s[k - 1]) / (s[k] - s[k - 1]))
+
+
+def step_metrics(
+    t: Any,
+    y: Any,
+    t_step: float,
+    final_value: float,
+    *,
+    initial_value: float | None = None,
+    settling_band: float = 0.02,
+    steady_window_s: float | None = None,
+) -> dict[str, float]:
+    """Rise time, overshoot, settling time and steady-state error of a step response.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    y : array_like, shape (n,)
+        Response [N m].
+    t_step : float
+        Time of the step [s], inside the record with at least 2 samples at or after it.
+    final_value : float
+        Value the response should reach, normally the step reference [N m].
+    initial_value : float, optional
+        Value before the step [N m]; default ``y`` at the last sample at or before
+        ``t_step``. Must differ from ``final_value``.
+    settling_band : float, optional
+        Settling band as a fraction of the step size ``|final_value - initial_value|``;
+        default 0.02 (2 %).
+    steady_window_s : float, optional
+        Length of the window at the end of the record averaged for the steady-state
+        value [s]; default the last 10 % of the time after ``t_step``.
+
+    Returns
+    -------
+    dict
+        ``rise_time_s``: time from 10 % to 90 % of the step [s], each crossing time
+        linearly interpolated at its first crossing after ``t_step``; NaN if 90 % is
+        never reached.
+        ``overshoot_pct``: ``100 * max(0, max(s) - 1)`` with the normalised response
+        ``s = (y - initial_value) / (final_value - initial_value)`` over ``t >= t_step``
+        [%]; measured against ``final_value``, not against the response's own end value.
+        ``settling_time_s``: the time after ``t_step`` from which on
+        ``|y - final_value| <= settling_band * |final_value - initial_value|`` for every
+        remaining sample [s], the exit from the band interpolated linearly; 0 if always
+        in the band; NaN if the last sample is outside the band (never settles).
+        ``steady_state_error``: ``final_value - mean(y)`` over the steady window [N m].
+
+    Notes
+    -----
+    For ``1 - exp(-t/tau)`` the rise time is ``tau ln 9`` and the 2 % settling time
+    ``tau ln 50``; a second-order system with damping ratio ``zeta < 1`` overshoots by
+    ``100 exp(-pi zeta / sqrt(1 - zeta^2))`` %.
+    """
+    tt, dt, (yy,) = _traces(t, y=y)
+    ts = _check_real("t_step", t_step)
+    yf = _check_real("final_value", final_value)
+    after = tt >= ts - _EDGE_SLACK * dt
+    if int(np.count_nonzero(after)) < 2 or ts < tt[0] - _EDGE_SLACK * dt:
+        raise ParameterError(
+            f"t_step = {ts!r} s must lie in the record [{float(tt[0])!r}, {float(tt[-1])!r}] s "
+            "with at least 2 samples at or after it"
+        )
+    if initial_value is None:
+        k0 = int(np.flatnonzero(tt <= ts + _EDGE_SLACK * dt)[-1])
+        y0 = float(yy[k0])
+    else:
+        y0 = _check_real("initial_value", initial_value)
+    step = yf - y0
+    if step == 0.0:
+        raise ParameterError(
+            f"final_value ({yf!r}) must differ from initial_value ({y0!r}): no step"
+        )
+    band = _check_positive("settling_band", settling_band, "(fraction of the step)")
+
+    ta, ya = tt[after], yy[after]
+    s = (ya - y0) / step
+    t10 = _first_crossing(ta, s, 0.1)
+    t90 = _first_crossing(ta, s, 0.9)
+    rise = t90 - t10 if math.isfinite(t90) else math.nan
+
+    overshoot = 100.0 * max(0.0, float(np.max(s)) - 1.0)
+
+    dev = np.abs(ya - yf) - band * abs(step)
+    outside = np.flatnonzero(dev > 0.0)
+    if outside.size == 0:
+        settling = 0.0
+    elif outside[-1] == ya.size - 1:
+        settling = math.nan
+    else:
+        k = int(outside[-1])
+        # dev changes sign between k (outside) and k + 1 (inside): interpolate the entry.
+        t_in = ta[k] + (ta[k + 1] - ta[k]) * dev[k] / (dev[k] - dev[k + 1])
+        settling = float(t_in - ts)
+
+    span = float(ta[-1] - ta[0])
+    w = (
+        0.1 * span
+        if steady_window_s is None
+        else _check_positive("steady_window_s", steady_window_s, "s")
+    )
+    ss_mask = ta >= ta[-1] - w
+    y_ss = float(np.mean(ya[ss_mask]))
+
+    return {
+        "rise_time_s": float(rise),
+        "overshoot_pct": overshoot,
+        "settling_time_s": settling,
+        "steady_state_error": yf - y_ss,
+    }

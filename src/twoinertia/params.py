@@ -1,0 +1,227 @@
+"""Validated, immutable parameter sets and their TOML form.
+
+`PlantParams` holds the two-inertia model of Fig. 3 of the paper with the
+identified values of Table I as defaults, plus the backlash dead-zone
+half-width ``eps`` (Section II-C: eps = 6.0 mrad). All values are SI.
+
+TOML files hold one table ``[plant]`` whose keys are the field names. A value
+may be a plain number in the field's SI unit, or a string ``"<number> <unit>"``
+in that unit or one of its listed alternatives (``"6 mrad"``, ``"1.05e-3 kg m^2"``).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = [
+    "ParameterError",
+    "PlantParams",
+    "check_finite",
+    "check_positive",
+    "check_nonnegative",
+    "load_params",
+    "save_params",
+]
+
+
+class ParameterError(ValueError):
+    """A parameter is out of range, has the wrong type, or a file is malformed."""
+
+
+def _as_float(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        # numpy scalars are accepted through __float__ below.
+        try:
+            import numpy as np
+
+            if isinstance(value, np.generic) and np.issubdtype(type(value), np.number):
+                return float(value)
+        except ImportError:  # pragma: no cover
+            pass
+        raise ParameterError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
+    return float(value)
+
+
+def check_finite(name: str, value: Any) -> float:
+    """Return ``value`` as float, or raise naming ``name`` if it is not a finite real."""
+    v = _as_float(name, value)
+    if not math.isfinite(v):
+        raise ParameterError(f"{name} must be finite, got {v!r}")
+    return v
+
+
+def check_positive(name: str, value: Any, unit: str = "") -> float:
+    """Return ``value`` as float, or raise naming ``name`` unless 0 < value < inf."""
+    v = check_finite(name, value)
+    if not v > 0.0:
+        raise ParameterError(
+            f"{name} must be > 0 {unit}".rstrip() + f" (allowed range (0, inf)), got {v!r}"
+        )
+    return v
+
+
+def check_nonnegative(name: str, value: Any, unit: str = "") -> float:
+    """Return ``value`` as float, or raise naming ``name`` unless 0 <= value < inf."""
+    v = check_finite(name, value)
+    if not v >= 0.0:
+        raise ParameterError(
+            f"{name} must be >= 0 {unit}".rstrip() + f" (allowed range [0, inf)), got {v!r}"
+        )
+    return v
+
+
+# field -> (SI unit, {accepted unit spelling: factor to SI}, positive-only?)
+_UNITS: dict[str, tuple[str, dict[str, float], bool]] = {
+    "J_M": ("kg m^2", {"kg m^2": 1.0, "kgm^2": 1.0, "kg*m^2": 1.0, "g cm^2": 1e-7}, True),
+    "J_L": ("kg m^2", {"kg m^2": 1.0, "kgm^2": 1.0, "kg*m^2": 1.0, "g cm^2": 1e-7}, True),
+    "D_M": ("N m s/rad", {"N m s/rad": 1.0, "Nms/rad": 1.0, "N*m*s/rad": 1.0}, False),
+    "D_L": ("N m s/rad", {"N m s/rad": 1.0, "Nms/rad": 1.0, "N*m*s/rad": 1.0}, False),
+    "K": ("N m/rad", {"N m/rad": 1.0, "Nm/rad": 1.0, "N*m/rad": 1.0}, True),
+    "eps": ("rad", {"rad": 1.0, "mrad": 1e-3, "deg": math.pi / 180.0, "urad": 1e-6}, False),
+    "c_contact": ("N m s/rad", {"N m s/rad": 1.0, "Nms/rad": 1.0, "N*m*s/rad": 1.0}, False),
+}
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """Two-inertia plant with dead-zone backlash (paper Fig. 3, Table I).
+
+    Parameters
+    ----------
+    J_M : float
+        Motor-side moment of inertia [kg m^2], > 0. Table I: 1.05e-3.
+    J_L : float
+        Load-side moment of inertia [kg m^2], > 0. Table I: 1.05e-3.
+    D_M : float
+        Motor-side viscous friction [N m s/rad], >= 0. Table I: 1.00e-2.
+    D_L : float
+        Load-side viscous friction [N m s/rad], >= 0. Table I: 1.00e-2.
+    K : float
+        Torsional rigidity [N m/rad], > 0. Table I: 99.0.
+    eps : float
+        Dead-zone half-width on the torsion angle [rad], >= 0; the total play
+        is ``2*eps``. Section II-C: 6.0e-3.
+    c_contact : float
+        Contact damping [N m s/rad], >= 0, default 0 (the paper's pure dead
+        zone). When > 0 the shaft torque in contact is
+        ``K*dz(dtheta) + c_contact*domega``, clipped so that it never pulls
+        (the Modelica ``ElastoBacklash`` law).
+
+    Notes
+    -----
+    Resonance ``sqrt(K (1/J_M + 1/J_L))`` and antiresonance ``sqrt(K/J_L)``
+    of Table I are 69.1 Hz and 48.9 Hz; the paper's text says 71 Hz and 57 Hz
+    (see `twoinertia.analysis`).
+    """
+
+    J_M: float = 1.05e-3
+    J_L: float = 1.05e-3
+    D_M: float = 1.0e-2
+    D_L: float = 1.0e-2
+    K: float = 99.0
+    eps: float = 6.0e-3
+    c_contact: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            unit, _, positive = _UNITS[f.name]
+            check = check_positive if positive else check_nonnegative
+            object.__setattr__(self, f.name, check(f.name, getattr(self, f.name), unit))
+
+    def replace(self, **changes: Any) -> PlantParams:
+        """Return a copy with ``changes`` applied (validated; unknown names raise)."""
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise ParameterError(
+                f"unknown PlantParams field(s) {sorted(unknown)}; "
+                f"known: {[f.name for f in fields(self)]}"
+            )
+        return PlantParams(**{**asdict(self), **changes})
+
+    def to_dict(self) -> dict[str, float]:
+        """Field name -> SI value."""
+        return asdict(self)
+
+    @staticmethod
+    def units() -> dict[str, str]:
+        """Field name -> SI unit string."""
+        return {k: v[0] for k, v in _UNITS.items()}
+
+
+def _parse_value(key: str, raw: Any) -> float:
+    unit, accepted, _ = _UNITS[key]
+    if isinstance(raw, str):
+        parts = raw.strip().split(None, 1)
+        try:
+            number = float(parts[0])
+        except (ValueError, IndexError):
+            raise ParameterError(
+                f'{key}: cannot read a number from {raw!r}; write e.g. 1.0 or "1.0 {unit}"'
+            ) from None
+        given = parts[1].strip() if len(parts) > 1 else unit
+        if given not in accepted:
+            raise ParameterError(
+                f"{key}: unit {given!r} is not a unit of {key}; "
+                f"use {unit!r} or one of {sorted(accepted)}"
+            )
+        return number * accepted[given]
+    return _as_float(key, raw)
+
+
+def params_from_mapping(data: dict[str, Any], *, source: str = "mapping") -> PlantParams:
+    """Build `PlantParams` from a ``[plant]``-style mapping; unknown keys raise naming the key."""
+    unknown = sorted(set(data) - set(_UNITS))
+    if unknown:
+        raise ParameterError(
+            f"{source}: unknown key(s) {unknown} in [plant]; known keys: {list(_UNITS)}"
+        )
+    values = {k: _parse_value(k, v) for k, v in data.items()}
+    return PlantParams(**values)
+
+
+def load_params(path: str | Path) -> PlantParams:
+    """Load `PlantParams` from a TOML file with a ``[plant]`` table.
+
+    Missing keys take the Table I defaults. Raises `ParameterError` naming the
+    file and key for malformed TOML, unknown keys, unknown units or bad values.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path}: malformed TOML: {exc}") from None
+    extra = sorted(set(doc) - {"plant"})
+    if extra:
+        raise ParameterError(f"{path}: unknown table(s) {extra}; the file holds one table [plant]")
+    plant = doc.get("plant")
+    if not isinstance(plant, dict):
+        raise ParameterError(
+            f"{path}: no [plant] table; write [plant] followed by J_M = ..., K = ..."
+        )
+    try:
+        return params_from_mapping(plant, source=str(path))
+    except ParameterError as exc:
+        msg = str(exc)
+        raise ParameterError(msg if msg.startswith(str(path)) else f"{path}: {msg}") from None
+
+
+def save_params(params: PlantParams, path: str | Path) -> None:
+    """Write `params` as TOML (SI numbers with unit comments); loads back equal."""
+    lines = ["# twoinertia plant parameters (SI units)", "[plant]"]
+    units = PlantParams.units()
+    for k, v in params.to_dict().items():
+        lines.append(f"{k} = {float(v)!r}  # {units[k]}")
+    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
