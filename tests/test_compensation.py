@@ -74,6 +74,9 @@ def test_dead_zone_undoes_inverse_dead_zone(x, eps):
     assert abs(dead_zone(inverse_dead_zone(x, eps), eps) - x) <= rounding
 
 
+ULP_TOL = 4 * np.finfo(float).eps
+
+
 def test_shapes_are_preserved():
     assert isinstance(dead_zone(0.5, 0.1), float)
     assert isinstance(smoothed_inverse(0.5, 0.05, 5000.0), float)
@@ -86,7 +89,9 @@ def test_shapes_are_preserved():
     ]:
         y = f(x, *p)
         assert y.shape == (3, 4)
-        np.testing.assert_array_equal(y.ravel(), [f(float(v), *p) for v in x.ravel()])
+        # Same kernel; the compiled array loop may vectorise tanh (1 ulp apart).
+        np.testing.assert_allclose(y.ravel(), [f(float(v), *p) for v in x.ravel()],
+                                   rtol=ULP_TOL, atol=0)
     x_strided = x[:, ::2]  # a non-contiguous view
     np.testing.assert_array_equal(dead_zone(x_strided, 0.01), dead_zone(x_strided.copy(), 0.01))
 

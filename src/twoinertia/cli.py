@@ -75,6 +75,75 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_design(args: argparse.Namespace) -> int:
+    from twoinertia.compensation import PAPER_SIGMOID, SigmoidModel
+    from twoinertia.design import design_controller, loop_report
+
+    params = _params(args.params)
+    design = design_controller(params, delay=not args.no_delay, force=args.force)
+    rep = loop_report(design, params, delay=not args.no_delay)
+    sig = SigmoidModel.tuned(params.eps, args.sigmoid_a)
+    out = {
+        "params": params.to_dict(),
+        "design": design.to_dict(),
+        "torque_pi": design.torque_pi,
+        "velocity": {"K_P": design.K_P, "f_vel_Hz": design.f_vel_Hz, "f_dob_Hz": design.f_dob_Hz},
+        "observers": {
+            "f_dob_Hz": design.f_dob_Hz,
+            "f_rfob_Hz": design.f_rfob_Hz,
+            "f_ldob_Hz": design.f_ldob_Hz,
+        },
+        "filters": {"f_ff_Hz": design.f_ff_Hz, "f_pd_Hz": design.f_pd_Hz, "tau_p": design.tau_p},
+        "loop": {**rep.to_dict(), "computation_delay": not args.no_delay},
+        "sigmoid": {
+            "K_sig": sig.K_sig,
+            "a": sig.a,
+            "x1": sig.x1,
+            "intercept": sig.intercept,
+            "eps": params.eps,
+        },
+        "sigmoid_paper_preset": {
+            "K_sig": PAPER_SIGMOID.K_sig,
+            "a": PAPER_SIGMOID.a,
+            "x1": PAPER_SIGMOID.x1,
+            "intercept": PAPER_SIGMOID.intercept,
+        },
+    }
+    if args.json:
+        print_json(out)
+        return 0
+    pi = design.torque_pi
+    print("Fig. 7 controller design")
+    print(f"  velocity P      C_P = {design.K_P:.4g} N m s/rad  ({design.f_vel_Hz:.1f} Hz)")
+    print(
+        f"  DOB / RFOB / LDOB cutoffs  {design.f_dob_Hz:.1f} / {design.f_rfob_Hz:.1f} / "
+        f"{design.f_ldob_Hz:.1f} Hz"
+    )
+    print(
+        f"  Q_FF {design.f_ff_Hz:.1f} Hz, FF pseudo-differential {design.f_pd_Hz:.1f} Hz "
+        f"(tau_p = {design.tau_p * 1e3:.3f} ms)"
+    )
+    print(
+        f"  torque PI       K_p = {pi['K_p']:.4g} rad/(N m s), K_i = {pi['K_i']:.4g} "
+        f"rad/(N m s^2), double pole {pi['pole_Hz']:.1f} Hz"
+    )
+    print(
+        f"  loop (delay {'on' if not args.no_delay else 'off'}): stable={rep.stable}, "
+        f"max|pole| = {rep.max_pole_radius:.5f}, Ms = {rep.sensitivity_peak:.2f}, "
+        f"GM = {rep.gain_margin_dB:.1f} dB, PM = {rep.phase_margin_deg:.1f} deg"
+    )
+    print(
+        f"  sigmoid tuned for eps = {params.eps * 1e3:.3g} mrad, a = {sig.a:g}: "
+        f"K_sig = {sig.K_sig:.5g}, x1 = {sig.x1 * 1e3:.4g} mrad, "
+        f"intercept = {sig.intercept * 1e3:.4g} mrad"
+    )
+    print(
+        f"  paper preset K_sig = {PAPER_SIGMOID.K_sig}, a = {PAPER_SIGMOID.a:g}: "
+        f"intercept = {PAPER_SIGMOID.intercept * 1e3:.4g} mrad"
+    )
+    return 0
+
+
 def _build_parser() -> argparse.ArgumentParser:
     from twoinertia import __version__
 
@@ -91,7 +160,23 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_analyze)
 
-    for register in _EXTRA_COMMANDS:
+    p = sub.add_parser("design", help="design the Fig. 7 controller: gains, margins, sigmoid")
+    p.add_argument("--params", metavar="FILE", help="plant parameters (TOML, [plant] table)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument(
+        "--sigmoid-a",
+        type=float,
+        default=5000.0,
+        metavar="A",
+        help="sigmoid gain a [1/rad] for the K_sig tuning (default 5000)",
+    )
+    p.add_argument(
+        "--no-delay", action="store_true", help="design without the one-sample computation delay"
+    )
+    p.add_argument("--force", action="store_true", help="warn instead of failing on a weak design")
+    p.set_defaults(func=_cmd_design)
+
+    for register in _registered_commands():
         register(sub)
     return parser
 
@@ -100,8 +185,16 @@ def _build_parser() -> argparse.ArgumentParser:
 _EXTRA_COMMANDS: list[Callable[[Any], None]] = []
 
 
-class _Parser(argparse.ArgumentParser):
-    pass
+def _registered_commands() -> list[Callable[[Any], None]]:
+    regs = list(_EXTRA_COMMANDS)
+    for mod in ("twoinertia.ident.cli", "twoinertia.scenarios.cli"):
+        try:
+            module = __import__(mod, fromlist=["register"])
+        except ImportError:
+            continue
+        if module.register not in regs:
+            regs.append(module.register)
+    return regs
 
 
 def main(argv: Sequence[str] | None = None) -> int:

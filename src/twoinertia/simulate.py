@@ -15,9 +15,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 
 from twoinertia._jit import kernel
+from twoinertia.blocks import PID, pid_step
+from twoinertia.controller import OUT, ControllerDesign, controller_step
 from twoinertia.params import ParameterError, PlantParams, check_positive
 from twoinertia.plant import initial_state, joint_torque, plant_advance, plant_table
 from twoinertia.sensors import SensorConfig, sense
@@ -30,6 +33,8 @@ __all__ = [
     "log_and_advance",
     "input_array",
     "n_steps",
+    "LoadServo",
+    "simulate",
 ]
 
 # Columns of the compiled log.
@@ -262,14 +267,178 @@ def simulate_plant(
     for k in range(n):
         t = k * dt
         sense(sc, ss, xs, y)
-        try:
-            T_M = float(controller(k, t, Measurement(*y.tolist())))
-        except (TypeError, ValueError) as exc:
+        out = controller(k, t, Measurement(*y.tolist()))
+        if isinstance(out, (str, bytes, bool)) or not isinstance(out, (int, float, np.number)):
             raise SimulationError(
-                f"controller output at step {k} (t = {t:.6g} s) is not a number: {exc}"
-            ) from None
+                f"controller output at step {k} (t = {t:.6g} s) is not a number "
+                f"(need a real number in N m), got {type(out).__name__} {out!r}"
+            )
+        T_M = float(out)
         r = log_and_advance(tab, xs, log, k, T_M, u_Lm[k], u_dL[k])
         if r < 0:
             raise_for_status(-r, k, dt)
         events += r
     return Trace.from_log(log, dt, events)
+
+
+# --------------------------------------------------------------------------- closed loop
+
+EXTRA = ("T_s_hat", "d_L_hat", "T_s_ref", "omega_M_ref", "dw_ff", "dw_fb", "T_M_cmd", "T_ref")
+_S_T_S_HAT, _S_D_L_HAT, _S_T_S_REF = OUT["T_s_hat"], OUT["d_L_hat"], OUT["T_s_ref"]
+_S_W_REF, _S_DW_FF, _S_DW_FB = OUT["omega_M_ref"], OUT["dw_ff"], OUT["dw_fb"]
+
+
+@numba.njit(cache=True)
+def _run_closed_loop(
+    tab,
+    xs,
+    sc,
+    ss,
+    coef,
+    cs,
+    servo_coef,
+    servo_state,
+    use_servo,
+    theta_L_ref,
+    T_ref,
+    d_L,
+    noise,
+    delay,
+    log,
+    extra,
+):
+    y = np.empty(4)
+    events = 0
+    T_hold = 0.0
+    for k in range(log.shape[1]):
+        sense(sc, ss, xs, y)
+        T_Lm = 0.0
+        if use_servo:
+            T_Lm = pid_step(servo_coef, servo_state, theta_L_ref[k] - y[1], 0)
+        T_cmd = controller_step(coef, cs, y[2], y[3], T_ref[k], T_Lm)
+        if delay:
+            T_apply = T_hold
+            T_hold = T_cmd
+        else:
+            T_apply = T_cmd
+        extra[0, k] = cs[_S_T_S_HAT]
+        extra[1, k] = cs[_S_D_L_HAT]
+        extra[2, k] = cs[_S_T_S_REF]
+        extra[3, k] = cs[_S_W_REF]
+        extra[4, k] = cs[_S_DW_FF]
+        extra[5, k] = cs[_S_DW_FB]
+        extra[6, k] = T_cmd
+        extra[7, k] = T_ref[k]
+        r = log_and_advance(tab, xs, log, k, T_apply + noise[k], T_Lm, d_L[k])
+        if r < 0:
+            return -r, k, events
+        events += r
+    return 0, log.shape[1], events
+
+
+@dataclass(frozen=True)
+class LoadServo:
+    """Load-side PID position servo holding the load (paper Sections IV-A, V).
+
+    ``T_Lm = PID(theta_L_ref - theta_L)``. Defaults: a 10 Hz, critically
+    damped position loop on the nominal load inertia (``K_p = J_L w^2``,
+    ``K_d = 2 J_L w``, ``K_i = K_p w / 10``), which holds the load against the
+    joint torques of the paper's figures within a fraction of a radian.
+    """
+
+    K_p: float = 1.05e-3 * (2 * math.pi * 10.0) ** 2
+    K_i: float = 1.05e-3 * (2 * math.pi * 10.0) ** 3 / 10.0
+    K_d: float = 2.0 * 1.05e-3 * (2 * math.pi * 10.0)
+    theta_L_ref: Any = 0.0
+    T_max: float = math.inf
+
+    def pid(self, dt: float) -> PID:
+        """The discrete PID block at ``dt``."""
+        return PID(self.K_p, self.K_i, self.K_d, dt, u_min=-self.T_max, u_max=self.T_max)
+
+
+def simulate(
+    params: PlantParams,
+    design: ControllerDesign,
+    T_ref: Any,
+    duration: float,
+    *,
+    servo: LoadServo | None = None,
+    d_L: Any = None,
+    sensors: SensorConfig | None = None,
+    delay: bool = False,
+    T_M_noise: Any = None,
+    x0: tuple[float, float, float, float] | None = None,
+) -> Trace:
+    """Closed-loop run of the Fig. 7 controller on the plant, fully compiled.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The true plant (the design holds the nominal one).
+    design : ControllerDesign
+        The controller; its ``dt`` is the sampling period.
+    T_ref : float, array or callable f(t)
+        Joint-torque reference T_s* [N m] (JTC), or load-side torque
+        reference T_L* (LTC), sampled at ``t_k``.
+    duration : float
+        Run length [s].
+    servo : LoadServo, optional
+        Load-side PID position servo driving ``T_Lm``; None = load free.
+    d_L : float, array or callable, optional
+        Load-side disturbance [N m].
+    sensors : SensorConfig, optional
+        What the controller measures (default ideal).
+    delay : bool
+        One-sample computation delay (the command computed at t_k is applied
+        from t_{k+1}).
+    T_M_noise : array of length n, optional
+        Added to the applied motor torque [N m].
+    x0 : 4-tuple, optional
+        Initial plant state (default at rest, middle of the dead zone).
+
+    Returns
+    -------
+    Trace
+        With ``extra`` signals: T_s_hat, d_L_hat, T_s_ref, omega_M_ref, dw_ff,
+        dw_fb, T_M_cmd (command before delay/noise), T_ref.
+    """
+    if not isinstance(design, ControllerDesign):
+        raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
+    dt = design.dt
+    n = n_steps(duration, dt)
+    tab = plant_table(params, dt)
+    xs = initial_state(params, x0)
+    sensors = sensors or SensorConfig()
+    sc, ss = sensors.coefficients(dt), sensors.initial_state()
+    ref = input_array("T_ref", T_ref, n, dt)
+    dist = input_array("d_L", d_L, n, dt)
+    noise = input_array("T_M_noise", T_M_noise, n, dt)
+    if servo is not None:
+        pid = servo.pid(dt)
+        servo_coef, servo_state = np.asarray(pid.coef), pid.initial_state()
+        theta_ref = input_array("theta_L_ref", servo.theta_L_ref, n, dt)
+    else:
+        servo_coef, servo_state, theta_ref = np.zeros(9), np.zeros(4), np.zeros(n)
+    log = np.empty((N_LOG, n))
+    extra = np.empty((len(EXTRA), n))
+    status, k, events = _run_closed_loop(
+        tab,
+        xs,
+        sc,
+        ss,
+        design.coef,
+        design.initial_state(),
+        servo_coef,
+        servo_state,
+        servo is not None,
+        theta_ref,
+        ref,
+        dist,
+        noise,
+        bool(delay),
+        log,
+        extra,
+    )
+    raise_for_status(status, k, dt, "the closed loop")
+    return Trace.from_log(log, dt, events, {name: extra[i] for i, name in enumerate(EXTRA)})

@@ -1,0 +1,324 @@
+"""Design of the Fig. 7 controller and the stability check of its sampled-data loop.
+
+The linear analysis uses the *implemented* controller: its compiled step is
+linear when the backlash compensation is off and the torque is not limited, so
+probing it with unit states and inputs gives its exact discrete state-space
+model (no second, hand-written model of the controller). The plant is the
+zero-order-hold discretisation (python-control ``c2d``) of the two-inertia model
+with the backlash closed (eps = 0), states ``[theta_M - theta_L, omega_M, omega_L]``
+(the rigid-body angle is not seen by the loop).
+
+Default bandwidths ("as high as possible considering the stability margin",
+Section IV-A): `design_controller` picks the highest drive-side velocity
+bandwidth on a grid from 10 to 200 Hz (DOB cutoff twice the velocity
+bandwidth) whose loop, broken at the motor-torque input, is stable with a
+sensitivity peak ``Ms = max |1/(1+L)| <= 2.5`` (distance >= 0.4 from -1: gain
+margin >= 4.4 dB, phase margin >= 23 deg), with the one-sample computation
+delay of the bench included. The cap of 200 Hz keeps the 20-bit encoder
+quantization, amplified by ``C_P``, small in the motor torque. With Table I the
+loop is conditionally stable (the joint-torque PI and the DOB integrate), so
+classical crossover margins are reported but the criterion is ``Ms``; its
+peak (about 2.4) sits near the torque-loop crossover, not the velocity loop. RFOB 50 Hz (paper), LDOB 50 Hz, torque PI double pole at 20 Hz
+(well below the 48.9 Hz antiresonance of Table I and the RFOB cutoff, so the
+estimate it feeds back is not phase-lagged much), velocity FF filter
+Q_FF at 500 Hz, FF pseudo-differential at 100 Hz (the paper lowers it to 10 Hz
+on the bench to stay within the motor torque).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import control
+import numpy as np
+
+from twoinertia.controller import N_DYN, STATE_SIZE, ControllerDesign, controller_step
+from twoinertia.params import ParameterError, PlantParams
+
+__all__ = [
+    "DesignError",
+    "LoopReport",
+    "controller_ss",
+    "plant_ss_discrete",
+    "loop_report",
+    "check_design",
+    "design_controller",
+]
+
+MAX_MS = 2.5  # sensitivity peak: guarantees GM >= 4.4 dB and PM >= 23 deg (disk)
+
+
+class DesignError(ParameterError):
+    """The designed loop is unstable or has too little margin."""
+
+
+def controller_ss(design: ControllerDesign) -> control.StateSpace:
+    """Exact discrete model of the linear controller (compensation off, no torque limit).
+
+    Inputs ``[omega_M, omega_L, T_ref, T_Lm]``, output ``T_M``; dt = design.dt.
+    """
+    lin = design.replace(compensation="none", T_max=math.inf)
+    coef = lin.coef
+    n_in = 4
+
+    def run(x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, float]:
+        s = np.zeros(STATE_SIZE)
+        s[:N_DYN] = x
+        y = controller_step(coef, s, u[0], u[1], u[2], u[3])
+        return s[:N_DYN].copy(), y
+
+    A = np.zeros((N_DYN, N_DYN))
+    B = np.zeros((N_DYN, n_in))
+    C = np.zeros((1, N_DYN))
+    D = np.zeros((1, n_in))
+    zero_u = np.zeros(n_in)
+    for i in range(N_DYN):
+        e = np.zeros(N_DYN)
+        e[i] = 1.0
+        A[:, i], C[0, i] = run(e, zero_u)
+    for j in range(n_in):
+        e = np.zeros(n_in)
+        e[j] = 1.0
+        B[:, j], D[0, j] = run(np.zeros(N_DYN), e)
+    return control.ss(
+        A, B, C, D, design.dt, inputs=["omega_M", "omega_L", "T_ref", "T_Lm"], outputs=["T_M"]
+    )
+
+
+def plant_ss_discrete(params: PlantParams, dt: float) -> control.StateSpace:
+    """ZOH model, states ``[dtheta, omega_M, omega_L]``; input T_M; outputs omega_M, omega_L, T_s."""
+    p = params
+    A = np.array(
+        [
+            [0.0, 1.0, -1.0],
+            [-p.K / p.J_M, -(p.D_M + p.c_contact) / p.J_M, p.c_contact / p.J_M],
+            [p.K / p.J_L, p.c_contact / p.J_L, -(p.D_L + p.c_contact) / p.J_L],
+        ]
+    )
+    B = np.array([[0.0], [1.0 / p.J_M], [0.0]])
+    C = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [p.K, p.c_contact, -p.c_contact]])
+    sys_c = control.ss(
+        A, B, C, np.zeros((3, 1)), inputs=["T_M"], outputs=["omega_M", "omega_L", "T_s"]
+    )
+    return control.c2d(sys_c, dt, method="zoh")
+
+
+@dataclass(frozen=True)
+class LoopReport:
+    """Linear sampled-data loop analysis (backlash closed)."""
+
+    stable: bool
+    max_pole_radius: float
+    gain_margin_dB: float
+    phase_margin_deg: float
+    gain_crossover_Hz: float
+    phase_crossover_Hz: float
+    sensitivity_peak: float
+    poles: np.ndarray
+    loop: control.StateSpace
+    closed_loop: control.StateSpace
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary."""
+        return {
+            "stable": self.stable,
+            "max_pole_radius": self.max_pole_radius,
+            "gain_margin_dB": self.gain_margin_dB,
+            "phase_margin_deg": self.phase_margin_deg,
+            "gain_crossover_Hz": self.gain_crossover_Hz,
+            "phase_crossover_Hz": self.phase_crossover_Hz,
+            "sensitivity_peak": self.sensitivity_peak,
+            "poles": [[float(z.real), float(z.imag)] for z in self.poles],
+        }
+
+
+def _delay(dt: float) -> control.StateSpace:
+    return control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], dt)
+
+
+def loop_report(
+    design: ControllerDesign, params: PlantParams | None = None, delay: bool = False
+) -> LoopReport:
+    """Closed-loop poles and the margins at the motor-torque input.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The controller (analysed with compensation off and no torque limit).
+    params : PlantParams, optional
+        The true plant (default: the design's nominal model).
+    delay : bool
+        Include a one-sample computation delay.
+    """
+    params = params or design.nominal
+    dt = design.dt
+    P = plant_ss_discrete(params, dt)
+    if delay:
+        P = control.series(_delay(dt), P)
+    Cs = controller_ss(design)
+    Cw = Cs[0, [0, 1]]  # omega_M, omega_L -> T_M
+    Pw = P[[0, 1], 0]
+    L = -control.series(Pw, Cw)  # loop broken at the motor-torque input
+    # Closed loop T_ref -> [T_s, T_M]: u = Cw y + C_ref T_ref.
+    Ap, Bp, Cp = P.A, P.B, P.C
+    Ac, Bc, Cc, Dc = Cs.A, Cs.B, Cs.C, Cs.D
+    Cpw = Cp[:2]
+    A_cl = np.block([[Ap + Bp @ Dc[:, :2] @ Cpw, Bp @ Cc], [Bc[:, :2] @ Cpw, Ac]])
+    B_cl = np.vstack([Bp @ Dc[:, 2:3], Bc[:, 2:3]])
+    C_cl = np.vstack(
+        [np.hstack([Cp[2:3], np.zeros((1, Ac.shape[0]))]), np.hstack([Dc[:, :2] @ Cpw, Cc])]
+    )
+    D_cl = np.vstack([[0.0], Dc[:, 2:3]])
+    closed = control.ss(A_cl, B_cl, C_cl, D_cl, dt, inputs=["T_ref"], outputs=["T_s", "T_M"])
+    poles = np.linalg.eigvals(A_cl)
+    # Controller states that never move (switched-off blocks) give poles at 0; harmless.
+    radius = float(np.max(np.abs(poles)))
+    m = _margins(L, dt)
+    return LoopReport(
+        stable=radius < 1.0 - 1e-9,
+        max_pole_radius=radius,
+        gain_margin_dB=m["gm_dB"],
+        phase_margin_deg=m["pm_deg"],
+        gain_crossover_Hz=m["f_gc"],
+        phase_crossover_Hz=m["f_pc"],
+        sensitivity_peak=m["Ms"],
+        poles=poles,
+        loop=L,
+        closed_loop=closed,
+    )
+
+
+def _margins(L: control.StateSpace, dt: float, n: int = 6000) -> dict[str, float]:
+    """Gain/phase margins and the sensitivity peak of ``L`` from its frequency response.
+
+    Evaluated with python-control on a log grid up to Nyquist: every crossing
+    of |L| = 1 (phase margin) and of the negative real axis (gain margin),
+    interpolated linearly; the smallest margins are returned.
+    """
+    f = np.geomspace(0.01, 0.5 / dt * 0.999, n)
+    Lw = np.asarray(L(np.exp(2j * np.pi * f * dt))).ravel()
+    mag, ph = np.abs(Lw), np.unwrap(np.angle(Lw))
+    out = {
+        "gm_dB": math.inf,
+        "pm_deg": math.inf,
+        "f_gc": math.nan,
+        "f_pc": math.nan,
+        "Ms": float(np.max(1.0 / np.abs(1.0 + Lw))),
+    }
+    for i in np.flatnonzero(np.diff(np.sign(mag - 1.0)) != 0):
+        w = (1.0 - mag[i]) / (mag[i + 1] - mag[i])
+        phase = math.degrees(ph[i] + w * (ph[i + 1] - ph[i]))
+        pm = (phase + 180.0) % 360.0
+        pm = pm - 360.0 if pm > 180.0 else pm
+        if abs(pm) < abs(out["pm_deg"]) or out["pm_deg"] == math.inf:
+            out["pm_deg"], out["f_gc"] = pm, float(f[i] + w * (f[i + 1] - f[i]))
+    im = Lw.imag
+    for i in np.flatnonzero(np.diff(np.sign(im)) != 0):
+        w = -im[i] / (im[i + 1] - im[i])
+        re = Lw.real[i] + w * (Lw.real[i + 1] - Lw.real[i])
+        if re < 0.0:
+            gm = -20.0 * math.log10(-re)
+            if abs(gm) < abs(out["gm_dB"]):
+                out["gm_dB"], out["f_pc"] = gm, float(f[i] + w * (f[i + 1] - f[i]))
+    return out
+
+
+def _culprit(design: ControllerDesign, params: PlantParams, delay: bool) -> str:
+    inner = loop_report(design.replace(feedback=False), params, delay)
+    if inner.max_pole_radius > 1.0 + 1e-9:  # without the PI, T_s integrates: radius 1 is fine
+        return "the drive-side velocity loop: lower f_vel_Hz or f_dob_Hz"
+    return "the joint-torque PI: lower f_torque_Hz (or raise f_rfob_Hz)"
+
+
+def check_design(
+    design: ControllerDesign,
+    params: PlantParams | None = None,
+    *,
+    delay: bool = False,
+    force: bool = False,
+    max_Ms: float = MAX_MS,
+) -> LoopReport:
+    """Raise `DesignError` (or warn, with ``force``) for an unstable or marginal loop."""
+    params = params or design.nominal
+    rep = loop_report(design, params, delay)
+    problem = None
+    if not rep.stable:
+        problem = (
+            f"the linearised loop is unstable (max |pole| = {rep.max_pole_radius:.4f}); "
+            f"change {_culprit(design, params, delay)}"
+        )
+    elif rep.sensitivity_peak > max_Ms:
+        problem = (
+            f"the loop is marginal: sensitivity peak Ms = {rep.sensitivity_peak:.2f} "
+            f"> {max_Ms} (near {rep.gain_crossover_Hz:.0f} Hz); change "
+            f"{_culprit(design, params, delay)}"
+        )
+    if problem:
+        if force:
+            warnings.warn(problem, RuntimeWarning, stacklevel=2)
+        else:
+            raise DesignError(problem)
+    return rep
+
+
+_VEL_GRID_HZ = np.geomspace(10.0, 200.0, 27)
+
+
+def design_controller(
+    params: PlantParams | None = None,
+    *,
+    dt: float = 5e-4,
+    f_vel_Hz: float | None = None,
+    dob_ratio: float = 2.0,
+    delay: bool = True,
+    force: bool = False,
+    **options: Any,
+) -> ControllerDesign:
+    """Pick every gain of the Fig. 7 controller for ``params`` (see the module docstring).
+
+    Parameters
+    ----------
+    params : PlantParams, optional
+        Nominal plant (default Table I, eps = 6 mrad).
+    dt : float
+        Sampling period [s].
+    f_vel_Hz : float, optional
+        Velocity bandwidth; None picks the highest on a grid with the margins.
+    dob_ratio : float
+        DOB cutoff / velocity bandwidth when ``f_vel_Hz`` is picked.
+    delay : bool
+        Design for a one-sample computation delay (the bench has one).
+    force : bool
+        Warn instead of raising on an unstable or marginal design.
+    **options
+        Any other `ControllerDesign` field (f_torque_Hz, compensation, mode, ...).
+    """
+    params = params or PlantParams()
+    if f_vel_Hz is None:
+        best = None
+        for f in _VEL_GRID_HZ[::-1]:  # highest first; the first acceptable one wins
+            cand = ControllerDesign(
+                nominal=params,
+                dt=dt,
+                f_vel_Hz=float(f),
+                f_dob_Hz=min(float(f) * dob_ratio, 0.45 / dt),
+                **options,
+            )
+            rep = loop_report(cand, params, delay)
+            if rep.stable and rep.sensitivity_peak <= MAX_MS:
+                best = cand
+                break
+        if best is None:
+            raise DesignError(
+                f"no velocity bandwidth on the grid 10-200 Hz gives a stable loop with "
+                f"Ms <= {MAX_MS}; lower f_torque_Hz or check the plant parameters"
+            )
+        design = best
+    else:
+        options.setdefault("f_dob_Hz", min(f_vel_Hz * dob_ratio, 0.45 / dt))
+        design = ControllerDesign(nominal=params, dt=dt, f_vel_Hz=f_vel_Hz, **options)
+    check_design(design, params, delay=delay, force=force)
+    return design

@@ -1,0 +1,414 @@
+"""Measurement logs: reading, validation and atomic CSV writing.
+
+A log holds uniformly sampled time ``t`` [s], the drive-side torque ``tau_M``
+[N m] and the encoder angles ``theta_M``, ``theta_L`` [rad]. Three file types
+are read, all with the same column names: CSV with a header line (``.csv``,
+``.txt``), NumPy archives (``.npz``) and MATLAB files (``.mat``, read with
+`scipy.io.loadmat`). Conversions to SI happen here, at the edge: a current
+column [A] times the torque constant ``kt`` [N m/A], and encoder counts times
+``2 pi / 2**encoder_bits`` [rad/count].
+
+Every problem with a file raises `LogError` with a one-line message that names
+the file, and where relevant the column and the data row (1-based, header not
+counted; CSV messages also give the line number in the file).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import tempfile
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["Log", "LogError", "read_log", "require_duration", "write_log_csv"]
+
+# Relative tolerance on the sample step: a step differing from the median step
+# by more than this fraction (plus float round-off of the time stamps) makes the
+# time base non-uniform.
+DT_REL_TOL = 1e-3
+
+_STANDARD = ("t", "tau_M", "theta_M", "theta_L")
+
+
+class LogError(ValueError):
+    """A log file cannot be used: unreadable, malformed, or unfit for the analysis."""
+
+
+def _default_where(i: int) -> str:
+    return f"row {i + 1}"
+
+
+def _validate(
+    source: str,
+    columns: Mapping[str, NDArray[np.float64]],
+    col_t: str,
+    where: Callable[[int], str] = _default_where,
+) -> float:
+    """Check lengths, finiteness and a uniform increasing time base; return dt [s]."""
+    lengths = {name: a.shape for name, a in columns.items()}
+    for name, a in columns.items():
+        if a.ndim != 1:
+            raise LogError(
+                f"{source}: column {name!r} must be one-dimensional, got shape {a.shape}"
+            )
+    if len({a.size for a in columns.values()}) != 1:
+        raise LogError(f"{source}: columns have different lengths {lengths}")
+    n = next(iter(columns.values())).size
+    if n == 0:
+        raise LogError(f"{source}: empty log: no data rows")
+    for name, a in columns.items():
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            i = int(bad[0])
+            raise LogError(
+                f"{source}: {where(i)}, column {name!r}: value {float(a[i])!r} is not finite"
+                f" ({bad.size} non-finite value(s) in this column)"
+            )
+    if n < 2:
+        raise LogError(f"{source}: log has 1 sample; at least 2 are needed to define the time step")
+    t = columns[col_t]
+    step = np.diff(t)
+    nonpos = np.flatnonzero(step <= 0.0)
+    if nonpos.size:
+        i = int(nonpos[0]) + 1
+        raise LogError(
+            f"{source}: time column {col_t!r} is not increasing at {where(i)}:"
+            f" t = {float(t[i])!r} s follows t = {float(t[i - 1])!r} s"
+        )
+    dt = float(np.median(step))
+    tol = DT_REL_TOL * dt + 8.0 * np.finfo(float).eps * float(np.max(np.abs(t)))
+    off = np.flatnonzero(np.abs(step - dt) > tol)
+    if off.size:
+        i = int(off[0]) + 1
+        raise LogError(
+            f"{source}: time column {col_t!r} is not uniformly sampled: step at {where(i)}"
+            f" (t = {float(t[i])!r} s) is {float(step[i - 1])!r} s, median step {dt!r} s"
+            f" ({off.size} step(s) off by more than {DT_REL_TOL:.0e} relative)"
+        )
+    return dt
+
+
+@dataclass(frozen=True, eq=False)
+class Log:
+    """A uniformly sampled measurement record, SI units.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times [s], strictly increasing with a uniform step.
+    tau_M : array_like
+        Drive-side (motor) torque [N m] applied over each sample period.
+    theta_M : array_like
+        Drive-side (motor) encoder angle [rad].
+    theta_L : array_like
+        Load-side encoder angle [rad].
+    source : str
+        Where the log came from (file name), used in error messages.
+
+    Attributes
+    ----------
+    dt : float
+        Sampling period [s], the median time step.
+
+    Raises
+    ------
+    LogError
+        For arrays of unequal length, non-finite values, or a time base that
+        is not strictly increasing and uniform.
+    """
+
+    t: NDArray[np.float64]
+    tau_M: NDArray[np.float64]
+    theta_M: NDArray[np.float64]
+    theta_L: NDArray[np.float64]
+    source: str = "log"
+    dt: float = field(init=False, default=0.0)
+
+    def __post_init__(self) -> None:
+        cols = {}
+        for name in _STANDARD:
+            a = np.array(getattr(self, name), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+            cols[name] = a
+        object.__setattr__(self, "dt", _validate(self.source, cols, "t"))
+
+    @property
+    def n(self) -> int:
+        """Number of samples."""
+        return int(self.t.size)
+
+    @property
+    def duration(self) -> float:
+        """Record length ``n * dt`` [s]."""
+        return self.n * self.dt
+
+    @property
+    def dtheta(self) -> NDArray[np.float64]:
+        """Torsion angle ``theta_M - theta_L`` [rad]."""
+        return self.theta_M - self.theta_L
+
+
+def require_duration(log: Log, n_samples: int, why: str) -> None:
+    """Raise `LogError` unless ``log`` has at least ``n_samples`` samples.
+
+    Parameters
+    ----------
+    log : Log
+        The record.
+    n_samples : int
+        Minimum number of samples.
+    why : str
+        What needs them (put in the message, e.g. ``"nperseg=4096 (0.49 Hz)"``).
+    """
+    if log.n < n_samples:
+        raise LogError(
+            f"{log.source}: record too short: {log.n} samples ({log.duration:.4g} s);"
+            f" {why} needs at least {n_samples} samples ({n_samples * log.dt:.4g} s)"
+        )
+
+
+def _read_csv(path: Path, wanted: list[str]) -> tuple[dict[str, NDArray[np.float64]], Callable]:
+    source = str(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            lines = [(k + 1, line) for k, line in enumerate(fh)]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise LogError(f"{source}: cannot read file: {exc}") from None
+    lines = [(no, line) for no, line in lines if line.strip() and not line.lstrip().startswith("#")]
+    if not lines:
+        raise LogError(f"{source}: empty file: no header line and no data rows")
+    rows = list(csv.reader([line for _, line in lines]))
+    header = [h.strip() for h in rows[0]]
+    body = rows[1:]
+    line_no = [no for no, _ in lines[1:]]
+    if not body:
+        raise LogError(f"{source}: empty log: header {header} but no data rows")
+    missing = [c for c in wanted if c not in header]
+    if missing:
+        raise LogError(f"{source}: missing column {missing[0]!r}; columns found: {header}")
+
+    def where(i: int) -> str:
+        return f"row {i + 1} (line {line_no[i]})"
+
+    index = {c: header.index(c) for c in wanted}
+    out: dict[str, NDArray[np.float64]] = {}
+    for c, j in index.items():
+        values = np.empty(len(body))
+        for i, row in enumerate(body):
+            if j >= len(row):
+                raise LogError(
+                    f"{source}: {where(i)} has {len(row)} cells, header has {len(header)}:"
+                    f" column {c!r} is missing"
+                )
+            cell = row[j].strip()
+            try:
+                values[i] = float(cell)
+            except ValueError:
+                raise LogError(
+                    f"{source}: {where(i)}, column {c!r}: cannot read a number from {cell!r}"
+                ) from None
+        out[c] = values
+    return out, where
+
+
+def _numeric_column(source: str, name: str, raw: object) -> NDArray[np.float64]:
+    a = np.asarray(raw)
+    if a.ndim > 1:
+        a = np.squeeze(a)
+    if a.ndim == 0:
+        a = a.reshape(1)
+    if a.dtype.kind in "biuf":
+        return a.astype(float)
+    if a.dtype.kind == "c":
+        raise LogError(f"{source}: column {name!r} is complex; a real number per row is needed")
+    flat = a.ravel()
+    values = np.empty(flat.size)
+    for i, v in enumerate(flat):
+        try:
+            values[i] = float(v)
+        except (TypeError, ValueError):
+            raise LogError(
+                f"{source}: row {i + 1}, column {name!r}: value {v!r} is not a number"
+            ) from None
+    return values
+
+
+def _read_archive(path: Path, wanted: list[str], kind: str) -> dict[str, NDArray[np.float64]]:
+    source = str(path)
+    try:
+        if kind == "npz":
+            with np.load(path, allow_pickle=False) as data:
+                found = {k: data[k] for k in data.files}
+        else:
+            import scipy.io
+
+            mat = scipy.io.loadmat(path)
+            found = {k: v for k, v in mat.items() if not k.startswith("__")}
+    except (OSError, ValueError, EOFError) as exc:
+        # An empty or truncated file ends up here as well as a foreign one.
+        if path.exists() and path.stat().st_size == 0:
+            raise LogError(f"{source}: empty file") from None
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise LogError(f"{source}: cannot read {kind} file: {msg}") from None
+    except Exception as exc:  # scipy.io raises assorted types on malformed files
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise LogError(f"{source}: cannot read {kind} file: {msg}") from None
+    if not found:
+        raise LogError(f"{source}: empty file: no arrays stored")
+    missing = [c for c in wanted if c not in found]
+    if missing:
+        raise LogError(f"{source}: missing column {missing[0]!r}; columns found: {sorted(found)}")
+    return {c: _numeric_column(source, c, found[c]) for c in wanted}
+
+
+def read_log(
+    path: str | os.PathLike[str],
+    *,
+    col_t: str = "t",
+    col_tau: str = "tau_M",
+    col_theta_M: str = "theta_M",
+    col_theta_L: str = "theta_L",
+    kt: float | None = None,
+    encoder_bits: int | None = None,
+) -> Log:
+    """Read a measurement log from CSV, ``.npz`` or ``.mat``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        File; its suffix selects the reader (``.csv``/``.txt``, ``.npz``, ``.mat``).
+    col_t, col_tau, col_theta_M, col_theta_L : str
+        Names of the time [s], torque [N m] (or current [A], see ``kt``),
+        motor angle and load angle [rad] (or counts, see ``encoder_bits``)
+        columns. Other columns are ignored.
+    kt : float, optional
+        Torque constant [N m/A]. If given, the torque column is a motor current
+        [A] and ``tau_M = kt * current``.
+    encoder_bits : int, optional
+        Encoder resolution [bit/rev]. If given, the angle columns hold integer
+        counts, converted with ``2 pi / 2**encoder_bits`` [rad/count].
+
+    Returns
+    -------
+    Log
+        The record in SI units.
+
+    Raises
+    ------
+    LogError
+        One-line message naming the problem: unknown file type, unreadable or
+        empty file, missing column (with the columns found), non-numeric cell
+        (row and column), NaN/inf (row and column), time not increasing or not
+        uniform (row and time), non-integer counts with ``encoder_bits``.
+    """
+    p = Path(path)
+    source = str(p)
+    if kt is not None and not (isinstance(kt, (int, float)) and math.isfinite(kt) and kt > 0):
+        raise LogError(f"{source}: kt must be a positive torque constant in N m/A, got {kt!r}")
+    if encoder_bits is not None and not (
+        isinstance(encoder_bits, int)
+        and not isinstance(encoder_bits, bool)
+        and 1 <= encoder_bits <= 64
+    ):
+        raise LogError(
+            f"{source}: encoder_bits must be an integer in [1, 64], got {encoder_bits!r}"
+        )
+    wanted = [col_t, col_tau, col_theta_M, col_theta_L]
+    suffix = p.suffix.lower()
+    if suffix not in (".csv", ".txt", ".npz", ".mat"):
+        raise LogError(f"{source}: unknown file type {p.suffix!r}; use .csv, .npz or .mat")
+    if not p.is_file():
+        raise LogError(f"{source}: no such file")
+    where: Callable[[int], str] = _default_where
+    if suffix in (".csv", ".txt"):
+        cols, where = _read_csv(p, wanted)
+    else:
+        cols = _read_archive(p, wanted, suffix[1:])
+    _validate(source, cols, col_t, where)
+    if encoder_bits is not None:
+        for c in (col_theta_M, col_theta_L):
+            frac = np.abs(cols[c] - np.round(cols[c]))
+            bad = np.flatnonzero(frac > 1e-6)
+            if bad.size:
+                i = int(bad[0])
+                raise LogError(
+                    f"{source}: {where(i)}, column {c!r}: encoder_bits={encoder_bits} given"
+                    f" but {float(cols[c][i])!r} is not an integer count"
+                )
+    angle_scale = 2.0 * math.pi / 2.0**encoder_bits if encoder_bits is not None else 1.0
+    return Log(
+        t=cols[col_t],
+        tau_M=cols[col_tau] * (kt if kt is not None else 1.0),
+        theta_M=cols[col_theta_M] * angle_scale,
+        theta_L=cols[col_theta_L] * angle_scale,
+        source=source,
+    )
+
+
+def write_log_csv(
+    path: str | os.PathLike[str],
+    t: ArrayLike,
+    tau_M: ArrayLike,
+    theta_M: ArrayLike,
+    theta_L: ArrayLike,
+    extra: Mapping[str, ArrayLike] | None = None,
+) -> Path:
+    """Write a log as CSV with a header line, atomically.
+
+    The data go to a temporary file in the target directory, which is renamed
+    over ``path`` only when complete, so an error never leaves a partial file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Target file.
+    t : array_like
+        Sample times [s].
+    tau_M : array_like
+        Drive-side torque [N m].
+    theta_M, theta_L : array_like
+        Motor and load angles [rad].
+    extra : mapping of str to array_like, optional
+        Further columns (name -> values), written after the standard four.
+
+    Returns
+    -------
+    pathlib.Path
+        The written file.
+
+    Raises
+    ------
+    LogError
+        For columns of unequal length or non-finite values, a time base that
+        is not uniform, or a bad extra column name.
+    """
+    p = Path(path)
+    cols: dict[str, NDArray[np.float64]] = {
+        "t": np.asarray(t, dtype=float),
+        "tau_M": np.asarray(tau_M, dtype=float),
+        "theta_M": np.asarray(theta_M, dtype=float),
+        "theta_L": np.asarray(theta_L, dtype=float),
+    }
+    for name, values in (extra or {}).items():
+        if name in cols or not name or any(ch in name for ch in ',"\r\n#') or name != name.strip():
+            raise LogError(f"{p}: bad or duplicate extra column name {name!r}")
+        cols[name] = np.asarray(values, dtype=float)
+    _validate(str(p), cols, "t")
+    data = np.column_stack(list(cols.values()))
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
+    try:
+        with os.fdopen(fd, "w", newline="", encoding="utf-8") as fh:
+            fh.write(",".join(cols) + "\n")
+            np.savetxt(fh, data, delimiter=",", fmt="%.17g")
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return p

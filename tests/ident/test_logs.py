@@ -1,0 +1,253 @@
+"""Tests of twoinertia.ident.logs: round trips, unit conversions, and every error message."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.io
+
+from twoinertia.ident import Log, LogError, read_log, require_duration, write_log_csv
+
+DT = 5e-4  # s, 2 kHz sampling
+N = 50
+BITS = 20
+# CSV is written with 17 significant digits: a float64 round trip is exact.
+EXACT = 0.0
+# Counts -> rad is one multiplication: exact up to rounding.
+ROUNDING_RTOL = 1e-15
+
+
+def _columns(seed: int = 0) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {
+        "t": np.arange(N) * DT,
+        "tau_M": rng.normal(0.0, 0.1, N),
+        "theta_M": np.cumsum(rng.normal(0.0, 1e-3, N)),
+        "theta_L": np.cumsum(rng.normal(0.0, 1e-3, N)),
+    }
+
+
+def _write_csv(path: Path, header: list[str], rows: list[list[str]]) -> Path:
+    path.write_text("\n".join([",".join(header)] + [",".join(r) for r in rows]) + "\n")
+    return path
+
+
+def _small_csv(tmp_path: Path, edit=None) -> Path:
+    """Five-row CSV with an extra text column; ``edit(rows)`` may spoil a cell."""
+    header = ["t", "tau_M", "theta_M", "theta_L", "comment"]
+    rows = [[f"{k * DT!r}", "0.1", f"{k * 1e-3!r}", f"{k * 1e-3!r}", "ok"] for k in range(5)]
+    if edit is not None:
+        edit(rows)
+    return _write_csv(tmp_path / "log.csv", header, rows)
+
+
+def _error(path: Path, **kw) -> str:
+    with pytest.raises(LogError) as info:
+        read_log(path, **kw)
+    msg = str(info.value)
+    assert "\n" not in msg, "error messages must be one line for the CLI"
+    assert str(path) in msg
+    return msg
+
+
+# ----------------------------------------------------------------------------- round trips
+
+
+def test_csv_round_trip_is_exact_and_extra_columns_are_ignored(tmp_path):
+    c = _columns()
+    path = write_log_csv(tmp_path / "a.csv", **c, extra={"T_s": np.ones(N)})
+    assert path.read_text().splitlines()[0] == "t,tau_M,theta_M,theta_L,T_s"
+    log = read_log(path)
+    for k, v in c.items():
+        np.testing.assert_allclose(getattr(log, k), v, rtol=EXACT, atol=EXACT)
+    assert log.dt == pytest.approx(DT)
+    assert log.n == N
+
+
+def test_npz_round_trip(tmp_path):
+    c = _columns(1)
+    np.savez(tmp_path / "a.npz", **c, other=np.zeros(3))
+    log = read_log(tmp_path / "a.npz")
+    for k, v in c.items():
+        np.testing.assert_allclose(getattr(log, k), v, rtol=EXACT, atol=EXACT)
+
+
+def test_mat_round_trip_with_row_vectors(tmp_path):
+    c = _columns(2)
+    # savemat stores 1-D arrays as 1 x n matrices; the reader squeezes them.
+    scipy.io.savemat(tmp_path / "a.mat", {**c, "note": "bench 3"})
+    log = read_log(tmp_path / "a.mat")
+    for k, v in c.items():
+        np.testing.assert_allclose(getattr(log, k), v, rtol=EXACT, atol=EXACT)
+
+
+def test_custom_column_names(tmp_path):
+    c = _columns(3)
+    np.savez(tmp_path / "a.npz", time=c["t"], i=c["tau_M"], m=c["theta_M"], ld=c["theta_L"])
+    log = read_log(tmp_path / "a.npz", col_t="time", col_tau="i", col_theta_M="m", col_theta_L="ld")
+    np.testing.assert_allclose(log.theta_L, c["theta_L"], rtol=EXACT, atol=EXACT)
+
+
+def test_encoder_counts_and_torque_constant_convert_to_si(tmp_path):
+    rng = np.random.default_rng(4)
+    counts_M = rng.integers(-(2**BITS), 2**BITS, N)
+    counts_L = rng.integers(-(2**BITS), 2**BITS, N)
+    current = rng.normal(0.0, 2.0, N)  # A
+    kt = 0.35  # N m/A
+    np.savez(
+        tmp_path / "c.npz", t=np.arange(N) * DT, tau_M=current, theta_M=counts_M, theta_L=counts_L
+    )
+    log = read_log(tmp_path / "c.npz", encoder_bits=BITS, kt=kt)
+    np.testing.assert_allclose(log.theta_M, counts_M * 2 * math.pi / 2**BITS, rtol=ROUNDING_RTOL)
+    np.testing.assert_allclose(log.theta_L, counts_L * 2 * math.pi / 2**BITS, rtol=ROUNDING_RTOL)
+    np.testing.assert_allclose(log.tau_M, kt * current, rtol=ROUNDING_RTOL)
+    # one count is 2 pi / 2**20 rad = 5.99e-6 rad (the paper's 20-bit encoders)
+    np.savez(tmp_path / "one.npz", t=[0.0, DT], tau_M=[0.0, 0.0], theta_M=[0, 1], theta_L=[0, 0])
+    one = read_log(tmp_path / "one.npz", encoder_bits=BITS)
+    assert one.theta_M[1] == pytest.approx(5.992e-6, rel=1e-3)
+
+
+def test_non_integer_counts_with_encoder_bits_are_rejected(tmp_path):
+    msg = _error(_small_csv(tmp_path), encoder_bits=BITS)
+    assert "'theta_M'" in msg and "row 2 (line 3)" in msg and "integer" in msg
+
+
+# ----------------------------------------------------------------------------- error cases
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".npz", ".mat"])
+def test_missing_column_is_named_with_the_columns_found(tmp_path, suffix):
+    c = _columns()
+    del c["theta_L"]
+    path = tmp_path / f"m{suffix}"
+    if suffix == ".csv":
+        _write_csv(path, list(c), [[repr(c[k][i]) for k in c] for i in range(N)])
+    elif suffix == ".npz":
+        np.savez(path, **c)
+    else:
+        scipy.io.savemat(path, c)
+    msg = _error(path)
+    assert "missing column 'theta_L'" in msg
+    assert "'theta_M'" in msg and "'tau_M'" in msg and "'t'" in msg
+
+
+def test_non_numeric_cell_gives_row_line_and_column(tmp_path):
+    def spoil(rows):
+        rows[2][2] = "0.00x"
+
+    msg = _error(_small_csv(tmp_path, spoil))
+    assert "row 3 (line 4)" in msg and "'theta_M'" in msg and "'0.00x'" in msg
+
+
+def test_non_numeric_in_an_ignored_column_is_fine(tmp_path):
+    log = read_log(_small_csv(tmp_path))
+    assert log.n == 5
+
+
+def test_short_csv_row_is_reported(tmp_path):
+    def spoil(rows):
+        rows[1] = rows[1][:2]
+
+    msg = _error(_small_csv(tmp_path, spoil))
+    assert "row 2 (line 3)" in msg and "'theta_M'" in msg
+
+
+def test_non_numeric_npz_value_gives_row_and_column(tmp_path):
+    c = _columns()
+    bad = c["tau_M"].astype(object)
+    bad[7] = "abc"
+    np.savez(tmp_path / "s.npz", **{**c, "tau_M": bad.astype(str)})
+    msg = _error(tmp_path / "s.npz")
+    assert "row 8" in msg and "'tau_M'" in msg
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
+def test_non_finite_value_gives_row_and_column(tmp_path, value):
+    def spoil(rows):
+        rows[3][3] = value
+
+    msg = _error(_small_csv(tmp_path, spoil))
+    assert "row 4 (line 5)" in msg and "'theta_L'" in msg and "not finite" in msg
+
+
+def test_non_monotonic_time_gives_row_and_times(tmp_path):
+    def spoil(rows):
+        rows[3][0] = rows[1][0]
+
+    msg = _error(_small_csv(tmp_path, spoil))
+    assert "not increasing" in msg and "row 4 (line 5)" in msg
+    assert f"t = {DT!r} s" in msg
+
+
+def test_non_uniform_time_gives_row_and_times(tmp_path):
+    t = np.arange(N) * DT
+    t[20:] += 0.3 * DT  # one late sample edge: a jitter of 30 %
+    c = {**_columns(), "t": t}
+    np.savez(tmp_path / "u.npz", **c)
+    msg = _error(tmp_path / "u.npz")
+    assert "not uniformly sampled" in msg and "row 21" in msg and f"{float(t[20])!r}" in msg
+
+
+def test_csv_time_printed_with_few_digits_is_still_uniform(tmp_path):
+    rows = [[f"{k * DT:.4f}", "0", "0", "0"] for k in range(N)]
+    log = read_log(_write_csv(tmp_path / "r.csv", ["t", "tau_M", "theta_M", "theta_L"], rows))
+    assert log.dt == pytest.approx(DT, rel=1e-9)
+
+
+def test_empty_files_are_rejected(tmp_path):
+    for name in ("e.csv", "e.npz", "e.mat"):
+        (tmp_path / name).write_bytes(b"")
+        assert "empty" in _error(tmp_path / name)
+    header_only = _write_csv(tmp_path / "h.csv", ["t", "tau_M", "theta_M", "theta_L"], [])
+    assert "no data rows" in _error(header_only)
+    np.savez(tmp_path / "z.npz", t=[], tau_M=[], theta_M=[], theta_L=[])
+    assert "no data rows" in _error(tmp_path / "z.npz")
+
+
+def test_unknown_file_type_and_missing_file(tmp_path):
+    (tmp_path / "log.xlsx").write_bytes(b"PK")
+    msg = _error(tmp_path / "log.xlsx")
+    assert "unknown file type '.xlsx'" in msg and ".csv" in msg
+    assert "no such file" in _error(tmp_path / "absent.csv")
+
+
+def test_garbage_npz_is_a_log_error(tmp_path):
+    (tmp_path / "g.npz").write_bytes(b"not a zip file at all")
+    assert "cannot read npz" in _error(tmp_path / "g.npz")
+
+
+def test_require_duration_says_how_long_the_record_must_be():
+    c = _columns()
+    log = Log(**c, source="bench.csv")
+    require_duration(log, N, "anything")
+    with pytest.raises(
+        LogError, match=r"bench.csv: record too short: 50 samples .* at least 400 samples \(0.2 s\)"
+    ):
+        require_duration(log, 400, "nperseg=100")
+
+
+def test_log_validates_its_arrays():
+    c = _columns()
+    with pytest.raises(LogError, match="different lengths"):
+        Log(**{**c, "theta_L": c["theta_L"][:-1]})
+    assert Log(**c).dtheta.shape == (N,)
+    with pytest.raises(ValueError, match="read-only"):
+        Log(**c).theta_M[0] = 1.0
+
+
+# ----------------------------------------------------------------------------- atomic writing
+
+
+def test_write_log_csv_leaves_nothing_behind_on_error(tmp_path):
+    c = _columns()
+    target = tmp_path / "keep.csv"
+    target.write_text("previous contents\n")
+    with pytest.raises(LogError, match="not finite"):
+        write_log_csv(target, **{**c, "theta_M": np.full(N, np.nan)})
+    with pytest.raises(LogError, match="duplicate extra column"):
+        write_log_csv(target, **c, extra={"tau_M": np.zeros(N)})
+    assert target.read_text() == "previous contents\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.csv"]

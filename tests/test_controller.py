@@ -1,0 +1,110 @@
+"""The Fig. 7 controller in closed loop on the exact plant."""
+
+import math
+
+import numpy as np
+import pytest
+
+from twoinertia import PlantParams, SensorConfig
+from twoinertia.blocks import LowPass1
+from twoinertia.controller import ControllerDesign
+from twoinertia.design import DesignError, design_controller, loop_report
+from twoinertia.params import ParameterError
+from twoinertia.realtime import RealTimeController
+from twoinertia.simulate import LoadServo, simulate
+
+DT = 5e-4
+P0 = PlantParams()
+LINEAR = PlantParams(eps=0.0)
+SS_TOL = 1e-3  # N m, steady-state error after 1 s for a 1 N m step
+
+
+@pytest.fixture(scope="module")
+def design():
+    return design_controller(P0)
+
+
+def _step(n, t0=0.05):
+    return LowPass1(50.0, DT).simulate(np.where(np.arange(n) * DT >= t0, 1.0, 0.0))
+
+
+def test_torque_pi_design_puts_the_continuous_poles_where_asked(design):
+    pi = design.torque_pi
+    K = design.nominal.K
+    w = 2 * math.pi * design.f_torque_Hz
+    poles = np.roots([1.0, K * pi["K_p"], K * pi["K_i"]])  # s^2 + K Kp s + K Ki
+    np.testing.assert_allclose(poles, [-w, -w], rtol=1e-6)
+
+
+@pytest.mark.parametrize("plant", [LINEAR, P0], ids=["linear", "backlash"])
+def test_joint_torque_step_without_steady_state_error(design, plant):
+    tr = simulate(plant, design, _step(3000), 1.5)
+    assert abs(tr.T_s[-1] - 1.0) < SS_TOL
+    assert abs(tr.extra["T_s_hat"][-1] - tr.T_s[-1]) < SS_TOL  # RFOB in steady state
+
+
+def test_rfob_tracks_the_true_joint_torque_on_a_slow_sine(design):
+    t = np.arange(4000) * DT
+    tr = simulate(LINEAR, design, 0.5 * np.sin(2 * np.pi * 1.0 * t), 2.0, servo=LoadServo())
+    err = np.max(np.abs(tr.extra["T_s_hat"][2000:] - tr.T_s[2000:]))
+    A, f, fc = 0.5, 1.0, design.f_rfob_Hz
+    # Lag of Q_RFOB, |1 - Q| ~ f/fc, plus the one-period pairing of T_M with omega_M.
+    bound = A * (f / fc) + A * 2 * np.pi * f * DT
+    assert err < bound
+
+
+def test_ltc_removes_a_load_disturbance_from_T_L_and_jtc_keeps_T_s(design):
+    n = 4000
+    ref = _step(n)
+    dist = np.where(np.arange(n) * DT >= 0.8, 0.5, 0.0)
+    late = slice(int(1.6 / DT), n)
+    jtc = simulate(LINEAR, design, ref, 2.0, d_L=dist, servo=LoadServo())
+    ltc = simulate(LINEAR, design.replace(mode="ltc"), ref, 2.0, d_L=dist, servo=LoadServo())
+    T_L_jtc = jtc.T_s - jtc.d_L
+    T_L_ltc = ltc.T_s - ltc.d_L
+    assert np.max(np.abs(jtc.T_s[late] - 1.0)) < 0.01  # JTC holds T_s
+    assert np.max(np.abs(T_L_ltc[late] - 1.0)) < 0.01  # LTC holds T_L
+    assert np.max(np.abs(T_L_jtc[late] - 1.0)) > 0.4  # JTC lets d_L through to T_L
+    assert np.max(np.abs(ltc.d_L[late] - ltc.extra["d_L_hat"][late])) < 0.01
+
+
+def test_torque_limit_respected_without_windup_overshoot(design):
+    T_max = 1.2
+    d = design.replace(T_max=T_max)
+    n = 3000
+    ref = np.where(np.arange(n) * DT >= 0.05, 3.0, 0.0)  # demands more than the limit can give
+    ref[int(0.8 / DT) :] = 0.5
+    tr = simulate(LINEAR, d, ref, 1.5, servo=LoadServo())
+    assert np.max(np.abs(tr.T_M)) <= T_max + 1e-12
+    saturated = np.mean(np.abs(tr.T_M[: int(0.8 / DT)]) >= T_max - 1e-9)
+    assert saturated > 0.1  # the limit was really active
+    after = tr.T_s[int(0.85 / DT) :]
+    # Without anti-windup the PI would have integrated ~0.75 s of error and overshoot hugely.
+    assert np.max(after) < 0.5 + 0.25
+    assert abs(after[-1] - 0.5) < 0.01
+
+
+def test_bad_designs_rejected_with_the_block_named():
+    with pytest.raises(DesignError, match="f_torque_Hz"):
+        design_controller(P0, f_vel_Hz=100.0, f_torque_Hz=150.0)
+    with pytest.raises(ParameterError, match="f_rfob_Hz"):
+        ControllerDesign(f_rfob_Hz=2000.0)
+    with pytest.raises(ParameterError, match="compensation"):
+        ControllerDesign(compensation="magic")
+
+
+def test_default_design_is_stable_with_the_stated_margin(design):
+    rep = loop_report(design, P0, delay=True)
+    assert rep.stable and rep.sensitivity_peak <= 2.5
+
+
+def test_realtime_step_reproduces_the_simulated_controller(design):
+    sensors = SensorConfig(velocity="pseudo", velocity_cutoff_Hz=500.0)
+    n = 1000
+    ref = _step(n)
+    tr = simulate(P0, design, ref, n * DT, servo=LoadServo(), sensors=sensors)
+    rt = RealTimeController(design, velocity="pseudo", velocity_cutoff_Hz=500.0)
+    T = np.array([rt.step(tr.theta_M[k], tr.theta_L[k], ref[k], tr.T_Lm[k]) for k in range(n)])
+    np.testing.assert_allclose(T, tr.T_M, rtol=0, atol=1e-12)
+    rt.reset()
+    assert rt.step(0.0, 0.0, 0.0) == 0.0

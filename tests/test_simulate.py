@@ -1,0 +1,280 @@
+"""Tests of `twoinertia.simulate.simulate_plant`: controller paths, inputs, errors, sensors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from twoinertia.params import ParameterError, PlantParams
+from twoinertia.plant_controllers import TorqueInput, VelocityPI
+from twoinertia.sensors import SensorConfig, quantize
+from twoinertia.simulate import Measurement, SimulationError, Trace, simulate_plant
+
+DT = 5e-4
+P = PlantParams()
+N = 1000
+W_REF = 10.0 * np.sin(2.0 * np.pi * 2.0 * np.arange(N) * DT)
+SIGNALS = ("theta_M", "theta_L", "omega_M", "omega_L", "T_s", "T_M", "T_Lm", "d_L")
+
+
+def pi_controller(w_ref: np.ndarray, K_p: float = 0.2, K_i: float = 2.0, dt: float = DT):
+    """The same law as VelocityPI, written as a callable (BENCH-A)."""
+    integral = [0.0]
+
+    def controller(k: int, t: float, y: Measurement) -> float:
+        e = w_ref[k] - y.omega_M
+        T_M = K_p * e + K_i * integral[0]
+        integral[0] += dt * e
+        return T_M
+
+    return controller
+
+
+class Recorder:
+    """Controller wrapper that records the measurements it is given."""
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+        self.y: list[tuple[float, ...]] = []
+        self.t: list[float] = []
+
+    def __call__(self, k: int, t: float, y: Measurement) -> float:
+        assert isinstance(y, Measurement)
+        self.y.append(tuple(y))
+        self.t.append(t)
+        return self.inner(k, t, y)
+
+    def array(self) -> np.ndarray:
+        return np.array(self.y)
+
+
+def assert_same_trace(a: Trace, b: Trace) -> None:
+    for name in ("t", *SIGNALS):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.events == b.events
+
+
+# --------------------------------------------------------------------------- controller paths
+
+
+@pytest.mark.parametrize(
+    "sensors",
+    [
+        None,
+        SensorConfig(encoder_bits=14, velocity="backward"),
+        SensorConfig(encoder_bits=16, velocity="pseudo", velocity_cutoff_Hz=300.0),
+    ],
+    ids=["ideal", "backward", "pseudo"],
+)
+def test_callable_and_compiled_velocity_pi_give_identical_traces(sensors) -> None:
+    compiled = simulate_plant(P, VelocityPI(0.2, 2.0, W_REF), N * DT, sensors=sensors)
+    python = simulate_plant(P, pi_controller(W_REF), N * DT, sensors=sensors)
+    assert_same_trace(compiled, python)
+    assert compiled.events >= 2
+
+
+def test_velocity_pi_reference_as_float_array_callable_agree() -> None:
+    w = 3.0
+    a = simulate_plant(P, VelocityPI(0.2, 2.0, w), N * DT)
+    b = simulate_plant(P, VelocityPI(0.2, 2.0, np.full(N, w)), N * DT)
+    c = simulate_plant(P, VelocityPI(0.2, 2.0, lambda t: w), N * DT)
+    assert_same_trace(a, b)
+    assert_same_trace(a, c)
+    assert np.max(np.abs(a.omega_M)) > 1.0
+
+
+def test_torque_input_equals_callable_returning_the_same_torque() -> None:
+    rng = np.random.default_rng(3)
+    T_M = 0.05 * rng.standard_normal(N)
+    a = simulate_plant(P, TorqueInput(T_M), N * DT)
+    b = simulate_plant(P, lambda k, t, y: T_M[k], N * DT)
+    assert_same_trace(a, b)
+    np.testing.assert_array_equal(a.T_M, T_M)
+
+
+def test_controller_is_called_at_the_sample_instants() -> None:
+    rec = Recorder(lambda k, t, y: 0.01)
+    tr = simulate_plant(P, rec, 0.05)
+    np.testing.assert_allclose(rec.t, np.arange(100) * DT, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(tr.t, rec.t, rtol=0, atol=1e-15)
+    # Ideal sensors: the controller sees the logged true state.
+    y = rec.array()
+    for i, name in enumerate(("theta_M", "theta_L", "omega_M", "omega_L")):
+        np.testing.assert_array_equal(y[:, i], getattr(tr, name))
+
+
+# --------------------------------------------------------------------------- errors
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_non_finite_controller_output_names_step_and_time(bad: float) -> None:
+    def ctrl(k, t, y):
+        return bad if k == 7 else 0.01
+
+    with pytest.raises(SimulationError, match=r"step 7\b.*t = 0\.0035 s"):
+        simulate_plant(P, ctrl, 0.01)
+
+
+@pytest.mark.parametrize("bad", ["abc", None, [0.1, 0.2], 1 + 1j, np.array([0.1, 0.2])])
+def test_non_numeric_controller_output_is_a_clear_error(bad: object) -> None:
+    def ctrl(k, t, y):
+        return bad if k == 3 else 0.0
+
+    with pytest.raises(SimulationError, match=r"step 3\b.*not a number"):
+        simulate_plant(P, ctrl, 0.01)
+
+
+def test_numeric_string_controller_output_is_rejected() -> None:
+    with pytest.raises(SimulationError, match="step 0"):
+        simulate_plant(P, lambda k, t, y: "0.1", 0.01)
+
+
+def test_diverging_compiled_loop_raises_naming_the_step() -> None:
+    # Positive feedback of 10 N m s/rad on a 1e-3 kg m^2 inertia: e-folding in 0.1 ms.
+    with pytest.raises(SimulationError, match=r"VelocityPI.*step \d+ \(t = "):
+        simulate_plant(P, VelocityPI(-10.0, 0.0, 1.0), 2.0)
+
+
+@pytest.mark.parametrize("duration", [0.00123, 1.00025 + 1e-4, 1e-4])
+def test_duration_not_a_multiple_of_dt_is_rejected(duration: float) -> None:
+    with pytest.raises(ParameterError, match="duration"):
+        simulate_plant(P, lambda k, t, y: 0.0, duration)
+
+
+@pytest.mark.parametrize("duration", [0.0, -1.0, math.nan])
+def test_non_positive_duration_is_rejected(duration: float) -> None:
+    with pytest.raises(ParameterError, match="duration"):
+        simulate_plant(P, lambda k, t, y: 0.0, duration)
+
+
+def test_duration_with_rounding_noise_is_accepted() -> None:
+    tr = simulate_plant(P, lambda k, t, y: 0.0, 0.1 + 0.2, dt=1e-3)  # 0.30000000000000004
+    assert tr.t.size == 300
+
+
+def test_params_and_controller_types_are_checked() -> None:
+    with pytest.raises(ParameterError, match="PlantParams"):
+        simulate_plant({"K": 99.0}, lambda k, t, y: 0.0, 0.01)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="controller"):
+        simulate_plant(P, 0.5, 0.01)
+
+
+# --------------------------------------------------------------------------- load-side inputs
+
+
+@pytest.mark.parametrize("name", ["T_Lm", "d_L"])
+def test_constant_load_input_as_float_array_callable_give_same_trace(name: str) -> None:
+    value = 0.03
+    runs = [
+        simulate_plant(P, VelocityPI(0.2, 2.0, W_REF), N * DT, **{name: v})
+        for v in (value, np.full(N, value), lambda t: value)
+    ]
+    assert_same_trace(runs[0], runs[1])
+    assert_same_trace(runs[0], runs[2])
+    np.testing.assert_array_equal(getattr(runs[0], name), np.full(N, value))
+    # The input acts on the plant: the trace differs from the unloaded run.
+    free = simulate_plant(P, VelocityPI(0.2, 2.0, W_REF), N * DT)
+    assert np.max(np.abs(runs[0].omega_L - free.omega_L)) > 1e-3
+
+
+def test_time_varying_load_inputs_as_array_and_callable_agree() -> None:
+    def f(t):
+        return 0.05 * np.sin(2.0 * np.pi * 5.0 * t)
+
+    t = np.arange(N) * DT
+    a = simulate_plant(P, pi_controller(W_REF), N * DT, T_Lm=f, d_L=lambda t: 0.5 * f(t))
+    b = simulate_plant(P, pi_controller(W_REF), N * DT, T_Lm=f(t), d_L=0.5 * f(t))
+    assert_same_trace(a, b)
+    np.testing.assert_array_equal(a.T_Lm, f(t))
+
+
+@pytest.mark.parametrize("name", ["T_Lm", "d_L"])
+@pytest.mark.parametrize("shape", [(N - 1,), (N + 1,), (N, 1), (1,)])
+def test_wrong_length_load_arrays_are_rejected(name: str, shape: tuple[int, ...]) -> None:
+    with pytest.raises(ParameterError, match=rf"{name}.*{N}"):
+        simulate_plant(P, lambda k, t, y: 0.0, N * DT, **{name: np.zeros(shape)})
+
+
+def test_non_finite_load_input_names_the_step() -> None:
+    d_L = np.zeros(N)
+    d_L[12] = math.nan
+    with pytest.raises(ParameterError, match=r"d_L.*step 12"):
+        simulate_plant(P, lambda k, t, y: 0.0, N * DT, d_L=d_L)
+
+
+def test_wrong_length_reference_of_a_builtin_is_rejected() -> None:
+    with pytest.raises(ParameterError, match="omega_ref"):
+        simulate_plant(P, VelocityPI(0.2, 2.0, np.zeros(N - 1)), N * DT)
+    with pytest.raises(ParameterError, match="T_M"):
+        simulate_plant(P, TorqueInput(np.zeros(N + 1)), N * DT)
+
+
+# --------------------------------------------------------------------------- sensors
+
+
+def test_encoder_quantization_is_what_the_controller_sees() -> None:
+    bits = 12
+    q = 2.0 * math.pi / 2**bits
+    rec = Recorder(pi_controller(W_REF))
+    tr = simulate_plant(P, rec, N * DT, sensors=SensorConfig(encoder_bits=bits))
+    y = rec.array()
+    for i, name in enumerate(("theta_M", "theta_L")):
+        true = getattr(tr, name)
+        counts = y[:, i] / q
+        np.testing.assert_allclose(counts, np.round(counts), rtol=0, atol=1e-9)
+        assert np.all(np.abs(y[:, i] - true) <= 0.5 * q * (1 + 1e-12))
+        np.testing.assert_array_equal(y[:, i], [quantize(v, q) for v in true])
+        # Visible: the error spans most of the half count, and the seen angle
+        # stays put over samples where the true one moves.
+        assert np.max(np.abs(y[:, i] - true)) > 0.4 * q
+        stuck = (np.diff(y[:, i]) == 0.0) & (np.diff(true) != 0.0)
+        assert np.count_nonzero(stuck) > 50
+    # Velocities stay ideal by default.
+    np.testing.assert_array_equal(y[:, 2], tr.omega_M)
+
+
+def test_backward_difference_velocity_is_diff_of_quantized_angles() -> None:
+    bits = 16
+    q = 2.0 * math.pi / 2**bits
+    rec = Recorder(pi_controller(W_REF))
+    sensors = SensorConfig(encoder_bits=bits, velocity="backward")
+    tr = simulate_plant(P, rec, N * DT, sensors=sensors)
+    y = rec.array()
+    for i_th, i_w, name in ((0, 2, "theta_M"), (1, 3, "theta_L")):
+        np.testing.assert_array_equal(y[:, i_th], [quantize(v, q) for v in getattr(tr, name)])
+        assert y[0, i_w] == 0.0  # starts at rest on the first sample
+        np.testing.assert_allclose(y[1:, i_w], np.diff(y[:, i_th]) / DT, rtol=1e-15, atol=0.0)
+    # The loop runs on the estimate, not on the truth.
+    assert np.max(np.abs(y[:, 2] - tr.omega_M)) > 0.1
+
+
+@pytest.mark.parametrize("bits", [None, 20, 14])
+def test_pseudo_velocity_converges_to_a_constant_true_speed(bits: int | None) -> None:
+    """Undamped, in the gap, no torque: both sides spin at exactly w.
+
+    Pseudo-differential H(z) = 2/(2 tau + dt) (1 - z^-1)/(1 - a z^-1),
+    a = (2 tau - dt)/(2 tau + dt): the ramp's slope is reproduced once the
+    start transient a^k has decayed; quantization noise (at most q/2 per
+    sample) passes with gain ||h||_1 = 4/(2 tau + dt), so the error is bounded
+    by 2 q/(2 tau + dt).
+    """
+    p = PlantParams(D_M=0.0, D_L=0.0)
+    w = 7.3
+    f_c = 500.0
+    tau = 1.0 / (2.0 * math.pi * f_c)
+    a = (2.0 * tau - DT) / (2.0 * tau + DT)
+    q = 0.0 if bits is None else 2.0 * math.pi / 2**bits
+    rec = Recorder(lambda k, t, y: 0.0)
+    sensors = SensorConfig(encoder_bits=bits, velocity="pseudo", velocity_cutoff_Hz=f_c)
+    tr = simulate_plant(p, rec, 0.1, x0=(0.0, 0.0, w, w), sensors=sensors)
+    np.testing.assert_array_equal(tr.omega_M, w)
+    y = rec.array()
+    assert y[0, 2] == 0.0  # starts at rest
+    k0 = 40  # a^40 < 1e-30
+    assert abs(a) ** k0 < 1e-30
+    # Rounding of theta ~ 0.7 rad over dt: ~1e-13 rad/s; allow 1e-9 relative.
+    bound = 2.0 * q / (2.0 * tau + DT) + 1e-9 * w
+    for i in (2, 3):
+        assert np.max(np.abs(y[k0:, i] - w)) <= bound
