@@ -131,6 +131,33 @@ def test_numeric_string_controller_output_is_rejected() -> None:
         simulate_plant(P, lambda k, t, y: "0.1", 0.01)
 
 
+@pytest.mark.parametrize("good", [0, 0.01, np.float64(0.01), np.float32(0.01), np.int64(0)])
+def test_numeric_controller_outputs_are_accepted(good: object) -> None:
+    tr = simulate_plant(P, lambda k, t, y: good, 0.01)
+    np.testing.assert_array_equal(tr.T_M, float(good))
+
+
+def test_bool_controller_output_is_rejected() -> None:
+    with pytest.raises(SimulationError, match="step 0"):
+        simulate_plant(P, lambda k, t, y: True, 0.01)
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: simulate_plant(P, lambda k, t, y: 0.0, 0.01, T_Lm="0.1"),
+        lambda: simulate_plant(P, lambda k, t, y: 0.0, 0.01, d_L=True),
+        lambda: simulate_plant(P, TorqueInput("0.2"), 0.01),
+        lambda: simulate_plant(P, VelocityPI(0.2, 2.0, "5"), 0.01),
+        lambda: simulate_plant(P, lambda k, t, y: 0.0, 0.01, T_Lm=lambda t: "0.1"),
+    ],
+    ids=["T_Lm-str", "d_L-bool", "TorqueInput-str", "omega_ref-str", "callable-str"],
+)
+def test_non_numeric_input_signals_are_rejected(make) -> None:
+    with pytest.raises(ParameterError):
+        make()
+
+
 def test_diverging_compiled_loop_raises_naming_the_step() -> None:
     # Positive feedback of 10 N m s/rad on a 1e-3 kg m^2 inertia: e-folding in 0.1 ms.
     with pytest.raises(SimulationError, match=r"VelocityPI.*step \d+ \(t = "):

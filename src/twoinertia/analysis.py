@@ -69,11 +69,11 @@ def resonances(params: PlantParams) -> dict[str, float]:
         "zeta_antiresonance": float("nan"),
     }
     if poles:
-        out["f_resonance_Hz"] = abs(poles[0]) / (2 * math.pi)
-        out["zeta_resonance"] = -poles[0].real / abs(poles[0])
+        out["f_resonance_Hz"] = float(abs(poles[0])) / (2 * math.pi)
+        out["zeta_resonance"] = float(-poles[0].real / abs(poles[0]))
     if zeros:
-        out["f_antiresonance_Hz"] = abs(zeros[0]) / (2 * math.pi)
-        out["zeta_antiresonance"] = -zeros[0].real / abs(zeros[0])
+        out["f_antiresonance_Hz"] = float(abs(zeros[0])) / (2 * math.pi)
+        out["zeta_antiresonance"] = float(-zeros[0].real / abs(zeros[0]))
     return out
 
 

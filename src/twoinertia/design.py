@@ -18,7 +18,8 @@ delay of the bench included. The cap of 200 Hz keeps the 20-bit encoder
 quantization, amplified by ``C_P``, small in the motor torque. With Table I the
 loop is conditionally stable (the joint-torque PI and the DOB integrate), so
 classical crossover margins are reported but the criterion is ``Ms``; its
-peak (about 2.4) sits near the torque-loop crossover, not the velocity loop. RFOB 50 Hz (paper), LDOB 50 Hz, torque PI double pole at 20 Hz
+peak (about 2.4) sits near the torque-loop crossover, not the velocity loop.
+RFOB 50 Hz (paper), LDOB 50 Hz, torque PI double pole at 20 Hz
 (well below the 48.9 Hz antiresonance of Table I and the RFOB cutoff, so the
 estimate it feeds back is not phase-lagged much), velocity FF filter
 Q_FF at 500 Hz, FF pseudo-differential at 100 Hz (the paper lowers it to 10 Hz
@@ -46,6 +47,7 @@ __all__ = [
     "loop_report",
     "check_design",
     "design_controller",
+    "export_control",
 ]
 
 MAX_MS = 2.5  # sensitivity peak: guarantees GM >= 4.4 dB and PM >= 23 deg (disk)
@@ -89,7 +91,7 @@ def controller_ss(design: ControllerDesign) -> control.StateSpace:
 
 
 def plant_ss_discrete(params: PlantParams, dt: float) -> control.StateSpace:
-    """ZOH model, states ``[dtheta, omega_M, omega_L]``; input T_M; outputs omega_M, omega_L, T_s."""
+    """ZOH plant, states ``[dtheta, omega_M, omega_L]``; T_M -> omega_M, omega_L, T_s."""
     p = params
     A = np.array(
         [
@@ -322,3 +324,35 @@ def design_controller(
         design = ControllerDesign(nominal=params, dt=dt, f_vel_Hz=f_vel_Hz, **options)
     check_design(design, params, delay=delay, force=force)
     return design
+
+
+def export_control(
+    design: ControllerDesign, params: PlantParams | None = None, delay: bool = False
+) -> dict[str, Any]:
+    """Every designed block and the loop as python-control discrete systems (dt = design.dt).
+
+    Keys: ``DOB``, ``RFOB``, ``LDOB`` (inputs ``[u, omega]``), ``Q_FF`` (velocity FF
+    ``Q_FF (J_Mn s + D_Mn)``), ``pseudo_differential``, ``torque_PI``, ``C_P``,
+    ``controller`` (the whole linear controller, inputs
+    ``[omega_M, omega_L, T_ref, T_Lm]``), ``plant`` (ZOH), ``loop`` (broken at the
+    motor-torque input) and ``closed_loop`` (``T_ref -> [T_s, T_M]``).
+    """
+    from twoinertia.blocks import PI, PGain, PseudoDifferential
+    from twoinertia.controller import C_QFF
+    from twoinertia.discretize import to_control
+
+    params = params or design.nominal
+    rep = loop_report(design, params, delay)
+    pi = design.torque_pi
+    out: dict[str, Any] = {name: obs.to_control() for name, obs in design.observers().items()}
+    out["Q_FF"] = to_control(design.coef[C_QFF : C_QFF + 5], design.dt)
+    out["pseudo_differential"] = PseudoDifferential(
+        design.dt, cutoff_Hz=design.f_pd_Hz
+    ).to_control()
+    out["torque_PI"] = PI(pi["K_p"], pi["K_i"], design.dt).to_control()
+    out["C_P"] = PGain(design.K_P).to_control(design.dt)
+    out["controller"] = controller_ss(design)
+    out["plant"] = plant_ss_discrete(params, design.dt)
+    out["loop"] = rep.loop
+    out["closed_loop"] = rep.closed_loop
+    return out

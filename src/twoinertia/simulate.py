@@ -136,11 +136,25 @@ def input_array(name: str, value: Any, n: int, dt: float) -> np.ndarray:
         return np.zeros(n)
     if callable(value):
         t = np.arange(n) * dt
-        out = np.array([float(value(tk)) for tk in t])
+        samples = [value(tk) for tk in t]
+        for k, v in enumerate(samples):
+            if not _is_real(v):
+                raise ParameterError(
+                    f"{name}(t) must return a real number [N m]; at step {k} "
+                    f"(t = {k * dt:g} s) it returned {type(v).__name__} {v!r}"
+                )
+        out = np.array(samples, dtype=float)
     elif np.isscalar(value):
+        if not _is_real(value):
+            raise ParameterError(
+                f"{name} must be a real number, got {type(value).__name__} {value!r}"
+            )
         out = np.full(n, float(value))
     else:
-        out = np.asarray(value, dtype=float)
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "iuf":
+            raise ParameterError(f"{name} must be numeric, got an array of dtype {arr.dtype}")
+        out = arr.astype(float)
         if out.shape != (n,):
             raise ParameterError(f"{name} must have length n_steps = {n}, got shape {out.shape}")
     bad = np.flatnonzero(~np.isfinite(out))
@@ -178,6 +192,20 @@ def log_and_advance(tab, xs, log, k, T_M, T_Lm, d_L):
     ):
         return -BAD_STATE
     return ev
+
+
+def _is_real(v: Any) -> bool:
+    """A real number that is not a bool or a string."""
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+
+
+@kernel
+def _callable_step(tab, xs, sc, ss, y, log, k, T_M, T_Lm, d_L):
+    """Python-callable path, one dispatch per sample: log, advance, measure the next sample."""
+    r = log_and_advance(tab, xs, log, k, T_M, T_Lm, d_L)
+    if r >= 0:
+        sense(sc, ss, xs, y)
+    return r
 
 
 def raise_for_status(status: int, k: int, dt: float, what: str = "controller") -> None:
@@ -263,18 +291,18 @@ def simulate_plant(
             f"compiled controller, got {type(controller).__name__}"
         )
     y = np.empty(4)
+    sense(sc, ss, xs, y)
+    T_Lm_k, d_L_k = u_Lm.tolist(), u_dL.tolist()
     events = 0
     for k in range(n):
         t = k * dt
-        sense(sc, ss, xs, y)
         out = controller(k, t, Measurement(*y.tolist()))
-        if isinstance(out, (str, bytes, bool)) or not isinstance(out, (int, float, np.number)):
+        if type(out) is not float and not _is_real(out):
             raise SimulationError(
                 f"controller output at step {k} (t = {t:.6g} s) is not a number "
                 f"(need a real number in N m), got {type(out).__name__} {out!r}"
             )
-        T_M = float(out)
-        r = log_and_advance(tab, xs, log, k, T_M, u_Lm[k], u_dL[k])
+        r = _callable_step(tab, xs, sc, ss, y, log, k, float(out), T_Lm_k[k], d_L_k[k])
         if r < 0:
             raise_for_status(-r, k, dt)
         events += r

@@ -1,0 +1,97 @@
+"""Controller benchmarks: the Fig. 9 closed loop and the real-time step.
+
+    python benchmarks/bench_controller.py [--json]
+
+Times (median of repeated runs after a warm-up, same process):
+- ``fig09_closed_loop``: sinusoidal joint-torque reference (1 N m, 2 Hz) with
+  eps = 6 mrad, inverse-dead-zone compensation, load-side servo, 2 s at 2 kHz,
+  fully compiled (target <= 1 ms);
+- ``python_loop_same_case``: the same 4000 samples driven from Python, one
+  `RealTimeController.step` and one plant step per sample (the baseline the
+  compiled loop is compared with, measured in the same run);
+- ``realtime_step``: one `RealTimeController.step` call from Python
+  (target <= 5 us median).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+
+import numpy as np
+
+from twoinertia import PlantParams
+from twoinertia.design import design_controller
+from twoinertia.realtime import RealTimeController
+from twoinertia.simulate import LoadServo, simulate, simulate_plant
+
+
+def _median_time(fn, runs: int) -> float:
+    fn()
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def run(runs: int = 20) -> dict[str, dict[str, float]]:
+    params = PlantParams()
+    design = design_controller(params).replace(compensation="inverse_dead_zone")
+    t = np.arange(4000) * design.dt
+    ref = np.sin(2 * np.pi * 2.0 * t)
+    servo = LoadServo()
+    compiled = _median_time(lambda: simulate(params, design, ref, 2.0, servo=servo), runs)
+
+    def python_loop() -> None:
+        rt = RealTimeController(design, velocity="pseudo")
+        simulate_plant(params, lambda k, tk, y: rt.step(y.theta_M, y.theta_L, ref[k]), 2.0)
+
+    py = _median_time(python_loop, max(3, runs // 5))
+    rt = RealTimeController(design)
+    rt.step(0.0, 0.0, 0.0)
+    n = 20000
+    per_call = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            rt.step(1e-3, 0.0, 0.5)
+        per_call.append((time.perf_counter() - t0) / n)
+    return {
+        "fig09_closed_loop": {
+            "median_s": compiled,
+            "target_s": 1e-3,
+            "speedup_vs_python_loop": py / compiled,
+        },
+        "python_loop_same_case": {"median_s": py},
+        "realtime_step": {"median_s": statistics.median(per_call), "target_s": 5e-6},
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--runs", type=int, default=20)
+    args = ap.parse_args(argv)
+    res = run(args.runs)
+    if args.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    cl, py = res["fig09_closed_loop"], res["python_loop_same_case"]
+    print(
+        f"Fig. 9 closed loop, 2 s at 2 kHz, compiled: {cl['median_s'] * 1e3:.3f} ms"
+        f" (target 1 ms); Python-driven loop {py['median_s'] * 1e3:.1f} ms"
+        f" -> {res['fig09_closed_loop']['speedup_vs_python_loop']:.0f}x"
+    )
+    print(
+        f"RealTimeController.step from Python: {res['realtime_step']['median_s'] * 1e6:.2f} us"
+        " median (target 5 us)"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,239 @@
+"""Tests of `twoinertia.params`: validation, replace(), TOML round trip and units."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from twoinertia.params import ParameterError, PlantParams, load_params, save_params
+
+# Provenance: Table I of the paper; eps = 6.0 mrad from Section II-C.
+TABLE_I = {"J_M": 1.05e-3, "J_L": 1.05e-3, "D_M": 1.0e-2, "D_L": 1.0e-2, "K": 99.0}
+EPS_PAPER = 6.0e-3
+FIELDS = [f.name for f in dataclasses.fields(PlantParams)]
+POSITIVE = ("J_M", "J_L", "K")
+NONNEGATIVE = ("D_M", "D_L", "eps", "c_contact")
+# "6 mrad" is 6 * 1e-3 in floating point: one rounding away from 6e-3.
+RTOL_UNIT = 4 * np.finfo(float).eps
+
+
+def _write(tmp_path: Path, text: str, name: str = "p.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+# --------------------------------------------------------------------------- defaults
+
+
+def test_defaults_are_table_I_and_paper_eps() -> None:
+    p = PlantParams()
+    for name, value in TABLE_I.items():
+        assert getattr(p, name) == value, name
+    assert p.eps == EPS_PAPER
+    assert p.c_contact == 0.0
+    assert set(FIELDS) == set(TABLE_I) | {"eps", "c_contact"}
+
+
+def test_params_are_frozen() -> None:
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        PlantParams().K = 1.0  # type: ignore[misc]
+
+
+def test_numbers_are_stored_as_float() -> None:
+    p = PlantParams(K=100, J_M=np.float32(2e-3), eps=np.int64(0))
+    assert type(p.K) is float and p.K == 100.0
+    assert type(p.J_M) is float
+    np.testing.assert_allclose(p.J_M, 2e-3, rtol=1e-7)  # float32 precision
+    assert type(p.eps) is float and p.eps == 0.0
+
+
+# --------------------------------------------------------------------------- validation
+
+BAD_VALUES = [
+    pytest.param(math.nan, id="nan"),
+    pytest.param(math.inf, id="inf"),
+    pytest.param(-math.inf, id="-inf"),
+    pytest.param(np.float64(math.nan), id="np-nan"),
+    pytest.param("1.0", id="str"),
+    pytest.param(True, id="bool"),
+    pytest.param(np.bool_(True), id="np-bool"),
+    pytest.param(None, id="None"),
+    pytest.param(1.0 + 0j, id="complex"),
+    pytest.param([1.0], id="list"),
+]
+
+
+@pytest.mark.parametrize("value", BAD_VALUES)
+@pytest.mark.parametrize("name", FIELDS)
+def test_every_field_rejects_non_finite_and_wrong_types(name: str, value: object) -> None:
+    with pytest.raises(ValueError, match=rf"\b{name}\b") as info:
+        PlantParams(**{name: value})
+    assert isinstance(info.value, ParameterError)
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [(n, v) for n in POSITIVE for v in (0.0, -0.0, -1e-12, -1.0)]
+    + [(n, v) for n in NONNEGATIVE for v in (-1e-300, -1.0)],
+)
+def test_out_of_range_values_are_rejected_naming_the_field(name: str, value: float) -> None:
+    with pytest.raises(ParameterError, match=rf"\b{name}\b"):
+        PlantParams(**{name: value})
+
+
+@pytest.mark.parametrize("name", NONNEGATIVE)
+def test_zero_is_allowed_where_the_range_is_closed(name: str) -> None:
+    assert getattr(PlantParams(**{name: 0.0}), name) == 0.0
+
+
+def test_replace_changes_one_field_and_validates() -> None:
+    p = PlantParams()
+    q = p.replace(K=150.0, eps=1e-3)
+    assert (q.K, q.eps) == (150.0, 1e-3)
+    assert {n: getattr(q, n) for n in FIELDS if n not in ("K", "eps")} == {
+        n: getattr(p, n) for n in FIELDS if n not in ("K", "eps")
+    }
+    assert p.K == 99.0  # the original is untouched
+    with pytest.raises(ParameterError, match="J_L"):
+        p.replace(J_L=-1.0)
+    with pytest.raises(ParameterError, match="stiffness"):
+        p.replace(stiffness=1.0)
+
+
+# --------------------------------------------------------------------------- TOML
+
+positive = st.floats(min_value=1e-300, max_value=1e300, allow_nan=False, allow_infinity=False)
+nonnegative = st.one_of(st.just(0.0), positive)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    J_M=positive,
+    J_L=positive,
+    D_M=nonnegative,
+    D_L=nonnegative,
+    K=positive,
+    eps=nonnegative,
+    c_contact=nonnegative,
+)
+def test_save_load_round_trip_is_exact(**values: float) -> None:
+    p = PlantParams(**values)
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "plant.toml"
+        save_params(p, path)
+        q = load_params(path)
+    assert q == p
+
+
+def test_saved_file_has_one_plant_table(tmp_path: Path) -> None:
+    path = tmp_path / "plant.toml"
+    save_params(PlantParams(), path)
+    text = path.read_text(encoding="utf-8")
+    assert text.count("[") == 1 and "[plant]" in text
+
+
+def test_missing_keys_take_defaults(tmp_path: Path) -> None:
+    p = load_params(_write(tmp_path, "[plant]\nK = 150\n"))
+    assert p == PlantParams(K=150.0)
+
+
+@pytest.mark.parametrize(
+    ("key", "text", "expected"),
+    [
+        ("eps", '"6 mrad"', 6e-3),
+        ("eps", '"6.0e-3 rad"', 6e-3),
+        ("eps", '"6000 urad"', 6e-3),
+        ("eps", '"0.5 deg"', 0.5 * math.pi / 180.0),
+        ("eps", '"6e-3"', 6e-3),  # a bare number in a string is in the SI unit
+        ("J_M", '"1.05e-3 kg m^2"', 1.05e-3),
+        ("J_L", '"1.05e4 g cm^2"', 1.05e-3),
+        ("K", '"99 Nm/rad"', 99.0),
+        ("D_M", '"0.01 N m s/rad"', 1e-2),
+        ("c_contact", '"0.02 Nms/rad"', 2e-2),
+    ],
+)
+def test_unit_strings_convert_to_SI(tmp_path: Path, key: str, text: str, expected: float) -> None:
+    p = load_params(_write(tmp_path, f"[plant]\n{key} = {text}\n"))
+    np.testing.assert_allclose(getattr(p, key), expected, rtol=RTOL_UNIT, atol=0.0)
+
+
+def test_unknown_key_is_named_with_the_file(tmp_path: Path) -> None:
+    path = _write(tmp_path, "[plant]\nK = 99\nstifness = 3\n")
+    with pytest.raises(ParameterError, match="stifness") as info:
+        load_params(path)
+    assert str(path) in str(info.value)
+
+
+def test_unknown_unit_is_named_with_the_key_and_file(tmp_path: Path) -> None:
+    path = _write(tmp_path, '[plant]\neps = "6 furlong"\n')
+    with pytest.raises(ParameterError, match="furlong") as info:
+        load_params(path)
+    msg = str(info.value)
+    assert "eps" in msg and str(path) in msg
+
+
+def test_unit_of_another_quantity_is_rejected(tmp_path: Path) -> None:
+    path = _write(tmp_path, '[plant]\nK = "6 mrad"\n')
+    with pytest.raises(ParameterError, match=r"\bK\b.*mrad"):
+        load_params(path)
+
+
+def test_unreadable_number_in_a_string_is_named(tmp_path: Path) -> None:
+    path = _write(tmp_path, '[plant]\nJ_M = "heavy kg m^2"\n')
+    with pytest.raises(ParameterError, match="J_M") as info:
+        load_params(path)
+    assert str(path) in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "key"),
+    [
+        ("[plant]\nK = -1.0\n", "K"),
+        ("[plant]\nJ_L = 0\n", "J_L"),
+        ("[plant]\nD_M = true\n", "D_M"),
+        ("[plant]\neps = nan\n", "eps"),
+        ("[plant]\nc_contact = -inf\n", "c_contact"),
+        ('[plant]\nD_L = "-1 N m s/rad"\n', "D_L"),
+    ],
+)
+def test_bad_values_in_a_file_name_the_key_and_file(tmp_path: Path, text: str, key: str) -> None:
+    path = _write(tmp_path, text)
+    with pytest.raises(ParameterError, match=rf"\b{key}\b") as info:
+        load_params(path)
+    assert str(path) in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "what"),
+    [
+        ("[plant\nK = 99\n", "malformed TOML"),
+        ("[plant]\nK = = 99\n", "malformed TOML"),
+        ("", "no [plant] table"),
+        ("# only a comment\n", "no [plant] table"),
+        ("plant = 3\n", "no [plant] table"),
+        ("[plant]\nK = 99\n[controller]\nK_p = 1\n", "controller"),
+        ("K = 99\n[plant]\nJ_M = 1e-3\n", "'K'"),
+    ],
+    ids=["unclosed", "double-equals", "empty", "comment", "plant-not-table", "extra", "top-key"],
+)
+def test_file_structure_errors_name_the_file(tmp_path: Path, text: str, what: str) -> None:
+    path = _write(tmp_path, text)
+    with pytest.raises(ParameterError) as info:
+        load_params(path)
+    msg = str(info.value)
+    assert str(path) in msg
+    assert what in msg
+
+
+def test_missing_file_is_a_parameter_error_naming_it(tmp_path: Path) -> None:
+    path = tmp_path / "nope.toml"
+    with pytest.raises(ParameterError, match="nope.toml"):
+        load_params(path)
