@@ -13,7 +13,9 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from twoinertia.ident.logs import LogError
 from twoinertia.params import ParameterError, PlantParams, load_params
+from twoinertia.simulate import SimulationError
 
 __all__ = ["main"]
 
@@ -206,7 +208,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         return int(args.func(args) or 0)
-    except (ParameterError, CliError, OSError) as exc:
+    except (ParameterError, CliError, OSError, LogError, SimulationError) as exc:
         print(f"twoinertia: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -102,7 +102,9 @@ class Trace:
         """Build from the compiled log array of shape (8, n) (rows become the arrays)."""
         n = log.shape[1]
         cols = {name: log[i] for i, name in enumerate(_COLS)}
-        return cls(t=np.arange(n) * dt, dt=dt, events=events, extra=extra or {}, **cols)
+        t = np.arange(n, dtype=float)
+        t *= dt
+        return cls(t=t, dt=dt, events=events, extra=extra or {}, **cols)
 
     @property
     def dtheta(self) -> np.ndarray:
@@ -154,7 +156,7 @@ def input_array(name: str, value: Any, n: int, dt: float) -> np.ndarray:
         arr = np.asarray(value)
         if arr.dtype.kind not in "iuf":
             raise ParameterError(f"{name} must be numeric, got an array of dtype {arr.dtype}")
-        out = arr.astype(float)
+        out = arr.astype(float, copy=False)
         if out.shape != (n,):
             raise ParameterError(f"{name} must have length n_steps = {n}, got shape {out.shape}")
     bad = np.flatnonzero(~np.isfinite(out))
@@ -228,6 +230,23 @@ def raise_for_status(status: int, k: int, dt: float, what: str = "controller") -
     raise SimulationError(msg)
 
 
+def _setup(
+    params: PlantParams, duration: float, dt: float, x0: Any, sensors: SensorConfig | None
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Validated run set-up shared by both entry points: n, plant table and state, sensors."""
+    if not isinstance(params, PlantParams):
+        raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
+    n = n_steps(duration, dt)
+    sensors = sensors or SensorConfig()
+    return (
+        n,
+        plant_table(params, dt),
+        initial_state(params, x0),
+        sensors.coefficients(dt),
+        sensors.initial_state(),
+    )
+
+
 def simulate_plant(
     params: PlantParams,
     controller: Callable[[int, float, Measurement], float] | Any,
@@ -270,13 +289,7 @@ def simulate_plant(
     SimulationError
         If the controller returns NaN/inf, the state diverges, or contacts chatter.
     """
-    if not isinstance(params, PlantParams):
-        raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
-    n = n_steps(duration, dt)
-    tab = plant_table(params, dt)
-    xs = initial_state(params, x0)
-    sensors = sensors or SensorConfig()
-    sc, ss = sensors.coefficients(dt), sensors.initial_state()
+    n, tab, xs, sc, ss = _setup(params, duration, dt, x0, sensors)
     u_Lm = input_array("T_Lm", T_Lm, n, dt)
     u_dL = input_array("d_L", d_L, n, dt)
     log = np.empty((N_LOG, n))
@@ -434,11 +447,7 @@ def simulate(
     if not isinstance(design, ControllerDesign):
         raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
     dt = design.dt
-    n = n_steps(duration, dt)
-    tab = plant_table(params, dt)
-    xs = initial_state(params, x0)
-    sensors = sensors or SensorConfig()
-    sc, ss = sensors.coefficients(dt), sensors.initial_state()
+    n, tab, xs, sc, ss = _setup(params, duration, dt, x0, sensors)
     ref = input_array("T_ref", T_ref, n, dt)
     dist = input_array("d_L", d_L, n, dt)
     noise = input_array("T_M_noise", T_M_noise, n, dt)
