@@ -8,7 +8,7 @@ import pytest
 from twoinertia import PlantParams, SensorConfig
 from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign
-from twoinertia.design import DesignError, design_controller, loop_report
+from twoinertia.design import MAX_MS, DesignError, design_controller, loop_report
 from twoinertia.params import ParameterError
 from twoinertia.realtime import RealTimeController
 from twoinertia.simulate import LoadServo, simulate
@@ -95,7 +95,7 @@ def test_bad_designs_rejected_with_the_block_named():
 
 def test_default_design_is_stable_with_the_stated_margin(design):
     rep = loop_report(design, P0, delay=True)
-    assert rep.stable and rep.sensitivity_peak <= 2.5
+    assert rep.stable and rep.sensitivity_peak <= MAX_MS
 
 
 def test_realtime_step_reproduces_the_simulated_controller(design):

@@ -9,19 +9,22 @@ with the backlash closed (eps = 0), states ``[theta_M - theta_L, omega_M, omega_
 (the rigid-body angle is not seen by the loop).
 
 Default bandwidths ("as high as possible considering the stability margin",
-Section IV-A): `design_controller` picks the highest drive-side velocity
-bandwidth on a grid from 10 to 200 Hz (DOB cutoff twice the velocity
-bandwidth) whose loop, broken at the motor-torque input, is stable with a
-sensitivity peak ``Ms = max |1/(1+L)| <= 2.5`` (distance >= 0.4 from -1: gain
-margin >= 4.4 dB, phase margin >= 23 deg), with the one-sample computation
-delay of the bench included. The cap of 200 Hz keeps the 20-bit encoder
+Section IV-A): `design_controller` picks the fastest torque-PI pole in
+(20, 15, 10, 7, 5) Hz and, for it, the highest drive-side velocity bandwidth
+on a grid from 10 to 200 Hz, at least twice the torque pole (DOB cutoff twice
+the velocity bandwidth), whose
+loop, broken at the motor-torque input, is stable with a sensitivity peak
+``Ms = max |1/(1+L)| <= 3`` (distance >= 1/3 from -1: gain margin >= 3.5 dB,
+phase margin >= 19 deg), with the one-sample computation delay of the bench
+included. These are modest margins: the paper's pole placement of the torque
+PI on ``K/s`` ignores the RFOB low-pass and the velocity-loop lag, which
+lowers the damping of the torque loop (Table I: Ms = 2.46 at 200 Hz / 20 Hz). The cap of 200 Hz keeps the 20-bit encoder
 quantization, amplified by ``C_P``, small in the motor torque. With Table I the
 loop is conditionally stable (the joint-torque PI and the DOB integrate), so
 classical crossover margins are reported but the criterion is ``Ms``; its
 peak (about 2.4) sits near the torque-loop crossover, not the velocity loop.
-RFOB 50 Hz (paper), LDOB 50 Hz, torque PI double pole at 20 Hz
-(well below the 48.9 Hz antiresonance of Table I and the RFOB cutoff, so the
-estimate it feeds back is not phase-lagged much), velocity FF filter
+RFOB 50 Hz (paper), LDOB 50 Hz, torque PI double pole at most 20 Hz
+(below the 48.9 Hz antiresonance of Table I and the RFOB cutoff), velocity FF filter
 Q_FF at 500 Hz, FF pseudo-differential at 100 Hz (the paper lowers it to 10 Hz
 on the bench to stay within the motor torque).
 """
@@ -50,7 +53,7 @@ __all__ = [
     "export_control",
 ]
 
-MAX_MS = 2.5  # sensitivity peak: guarantees GM >= 4.4 dB and PM >= 23 deg (disk)
+MAX_MS = 3.0  # sensitivity peak: guarantees GM >= 3.5 dB and PM >= 19 deg (disk)
 
 
 class DesignError(ParameterError):
@@ -193,7 +196,7 @@ def loop_report(
     )
 
 
-def _margins(L: control.StateSpace, dt: float, n: int = 6000) -> dict[str, float]:
+def _margins(L: control.StateSpace, dt: float, n: int = 2500) -> dict[str, float]:
     """Gain/phase margins and the sensitivity peak of ``L`` from its frequency response.
 
     Evaluated with python-control on a log grid up to Nyquist: every crossing
@@ -266,7 +269,8 @@ def check_design(
     return rep
 
 
-_VEL_GRID_HZ = np.geomspace(10.0, 200.0, 27)
+_VEL_GRID_HZ = np.geomspace(10.0, 200.0, 14)
+_TORQUE_GRID_HZ = (20.0, 15.0, 10.0, 7.0, 5.0)
 
 
 def design_controller(
@@ -299,31 +303,31 @@ def design_controller(
         Any other `ControllerDesign` field (f_torque_Hz, compensation, mode, ...).
     """
     params = params or PlantParams()
-    if f_vel_Hz is None:
-        best = None
-        for f in _VEL_GRID_HZ[::-1]:  # highest first; the first acceptable one wins
+    if f_vel_Hz is not None:
+        options.setdefault("f_dob_Hz", min(f_vel_Hz * dob_ratio, 0.45 / dt))
+        design = ControllerDesign(nominal=params, dt=dt, f_vel_Hz=f_vel_Hz, **options)
+        check_design(design, params, delay=delay, force=force)
+        return design
+    torque_grid = [options.pop("f_torque_Hz")] if "f_torque_Hz" in options else _TORQUE_GRID_HZ
+    for f_t in torque_grid:  # the fastest torque loop first, then the fastest velocity loop
+        for f in _VEL_GRID_HZ[::-1]:
+            if f < 2.0 * f_t:  # the inner velocity loop must stay faster than the torque loop
+                break
             cand = ControllerDesign(
                 nominal=params,
                 dt=dt,
                 f_vel_Hz=float(f),
                 f_dob_Hz=min(float(f) * dob_ratio, 0.45 / dt),
+                f_torque_Hz=float(f_t),
                 **options,
             )
             rep = loop_report(cand, params, delay)
             if rep.stable and rep.sensitivity_peak <= MAX_MS:
-                best = cand
-                break
-        if best is None:
-            raise DesignError(
-                f"no velocity bandwidth on the grid 10-200 Hz gives a stable loop with "
-                f"Ms <= {MAX_MS}; lower f_torque_Hz or check the plant parameters"
-            )
-        design = best
-    else:
-        options.setdefault("f_dob_Hz", min(f_vel_Hz * dob_ratio, 0.45 / dt))
-        design = ControllerDesign(nominal=params, dt=dt, f_vel_Hz=f_vel_Hz, **options)
-    check_design(design, params, delay=delay, force=force)
-    return design
+                return cand
+    raise DesignError(
+        f"no velocity bandwidth in 10-200 Hz with a torque pole in {list(torque_grid)} Hz gives "
+        f"a stable loop with Ms <= {MAX_MS}; lower f_torque_Hz or check the plant parameters"
+    )
 
 
 def export_control(

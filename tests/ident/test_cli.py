@@ -139,6 +139,11 @@ def test_identify_frf_write_params(frf_log, capsys, tmp_path, eps):
     else:
         assert p.eps == float(eps)
         assert "PlantParams default eps" not in text
+    # The written file feeds the controller design for this bench.
+    capsys.readouterr()
+    assert cli.main(["design", "--params", str(out), "--json"]) == 0
+    design = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(design["design"]["nominal"]["K"], TRUE.K, rtol=INERTIA_RTOL)
 
 
 def test_identify_frf_plot_writes_png(frf_log, capsys, tmp_path):
