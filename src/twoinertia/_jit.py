@@ -25,4 +25,4 @@ __all__ = ["kernel"]
 
 def kernel(fn: F) -> F:
     """Compile ``fn`` as an allocation-free, cached numba kernel."""
-    return numba.njit(cache=True, _nrt=False, fastmath={"contract"})(fn)  # type: ignore[return-value]
+    return numba.njit(cache=True, _nrt=False, fastmath={"contract"})(fn)  # type: ignore[call-overload,no-any-return]

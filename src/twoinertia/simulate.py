@@ -151,7 +151,7 @@ def input_array(name: str, value: Any, n: int, dt: float) -> np.ndarray:
             raise ParameterError(
                 f"{name} must be a real number, got {type(value).__name__} {value!r}"
             )
-        out = np.full(n, float(value))
+        out = np.full(n, float(value))  # type: ignore[arg-type]
     else:
         arr = np.asarray(value)
         if arr.dtype.kind not in "iuf":
