@@ -90,8 +90,9 @@ def test_shapes_are_preserved():
         y = f(x, *p)
         assert y.shape == (3, 4)
         # Same kernel; the compiled array loop may vectorise tanh (1 ulp apart).
-        np.testing.assert_allclose(y.ravel(), [f(float(v), *p) for v in x.ravel()],
-                                   rtol=ULP_TOL, atol=0)
+        np.testing.assert_allclose(
+            y.ravel(), [f(float(v), *p) for v in x.ravel()], rtol=ULP_TOL, atol=0
+        )
     x_strided = x[:, ::2]  # a non-contiguous view
     np.testing.assert_array_equal(dead_zone(x_strided, 0.01), dead_zone(x_strided.copy(), 0.01))
 

@@ -47,8 +47,19 @@ def test_default_design_picks_the_highest_bandwidth_meeting_the_margin():
 
 def test_export_control_gives_discrete_python_control_systems():
     out = export_control(ControllerDesign(nominal=P))
-    for key in ("DOB", "RFOB", "LDOB", "Q_FF", "pseudo_differential", "torque_PI", "C_P",
-                "controller", "plant", "loop", "closed_loop"):
+    for key in (
+        "DOB",
+        "RFOB",
+        "LDOB",
+        "Q_FF",
+        "pseudo_differential",
+        "torque_PI",
+        "C_P",
+        "controller",
+        "plant",
+        "loop",
+        "closed_loop",
+    ):
         assert out[key].dt == pytest.approx(5e-4), key
     # RFOB at DC: Q u - Q (J s + D) omega -> [1, -D_Mn].
     np.testing.assert_allclose(np.ravel(control.dcgain(out["RFOB"])), [1.0, -P.D_M], rtol=1e-9)

@@ -80,10 +80,16 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 def _cmd_design(args: argparse.Namespace) -> int:
     from twoinertia.compensation import PAPER_SIGMOID, SigmoidModel
     from twoinertia.design import design_controller, loop_report
+    from twoinertia.sensors import SensorConfig
 
     params = _params(args.params)
-    design = design_controller(params, delay=not args.no_delay, force=args.force)
-    rep = loop_report(design, params, delay=not args.no_delay)
+    sensors = (
+        None
+        if args.velocity == "ideal"
+        else SensorConfig(velocity=args.velocity, velocity_cutoff_Hz=args.velocity_cutoff_Hz)
+    )
+    design = design_controller(params, delay=not args.no_delay, sensors=sensors, force=args.force)
+    rep = loop_report(design, params, delay=not args.no_delay, sensors=sensors)
     sig = SigmoidModel.tuned(params.eps, args.sigmoid_a)
     out = {
         "params": params.to_dict(),
@@ -96,7 +102,12 @@ def _cmd_design(args: argparse.Namespace) -> int:
             "f_ldob_Hz": design.f_ldob_Hz,
         },
         "filters": {"f_ff_Hz": design.f_ff_Hz, "f_pd_Hz": design.f_pd_Hz, "tau_p": design.tau_p},
-        "loop": {**rep.to_dict(), "computation_delay": not args.no_delay},
+        "loop": {
+            **rep.to_dict(),
+            "computation_delay": not args.no_delay,
+            "velocity": args.velocity,
+            "velocity_cutoff_Hz": args.velocity_cutoff_Hz,
+        },
         "sigmoid": {
             "K_sig": sig.K_sig,
             "a": sig.a,
@@ -130,7 +141,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
         f"rad/(N m s^2), double pole {pi['pole_Hz']:.1f} Hz"
     )
     print(
-        f"  loop (delay {'on' if not args.no_delay else 'off'}): stable={rep.stable}, "
+        f"  loop (delay {'on' if not args.no_delay else 'off'}, velocity {args.velocity}): "
+        f"stable={rep.stable}, "
         f"max|pole| = {rep.max_pole_radius:.5f}, Ms = {rep.sensitivity_peak:.2f}, "
         f"GM = {rep.gain_margin_dB:.1f} dB, PM = {rep.phase_margin_deg:.1f} deg"
     )
@@ -171,6 +183,20 @@ def _build_parser() -> argparse.ArgumentParser:
         default=5000.0,
         metavar="A",
         help="sigmoid gain a [1/rad] for the K_sig tuning (default 5000)",
+    )
+    p.add_argument(
+        "--velocity",
+        choices=["pseudo", "backward", "ideal"],
+        default="pseudo",
+        help="velocity estimation the loop runs with (default pseudo, as the real-time "
+        "controller and the bench)",
+    )
+    p.add_argument(
+        "--velocity-cutoff-Hz",
+        type=float,
+        default=500.0,
+        metavar="F",
+        help="pseudo-differential cutoff [Hz] (default 500)",
     )
     p.add_argument(
         "--no-delay", action="store_true", help="design without the one-sample computation delay"

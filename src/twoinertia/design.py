@@ -12,19 +12,27 @@ Default bandwidths ("as high as possible considering the stability margin",
 Section IV-A): `design_controller` picks the fastest torque-PI pole in
 (20, 15, 10, 7, 5) Hz and, for it, the highest drive-side velocity bandwidth
 on a grid from 10 to 200 Hz, at least twice the torque pole (DOB cutoff twice
-the velocity bandwidth), whose
-loop, broken at the motor-torque input, is stable with a sensitivity peak
-``Ms = max |1/(1+L)| <= 3`` (distance >= 1/3 from -1: gain margin >= 3.5 dB,
-phase margin >= 19 deg), with the one-sample computation delay of the bench
-included. These are modest margins: the paper's pole placement of the torque
-PI on ``K/s`` ignores the RFOB low-pass and the velocity-loop lag, which
-lowers the damping of the torque loop (Table I: Ms = 2.46 at 200 Hz / 20 Hz). The cap of 200 Hz keeps the 20-bit encoder
-quantization, amplified by ``C_P``, small in the motor torque. With Table I the
-loop is conditionally stable (the joint-torque PI and the DOB integrate), so
-classical crossover margins are reported but the criterion is ``Ms``; its
-peak (about 2.4) sits near the torque-loop crossover, not the velocity loop.
-RFOB 50 Hz (paper), LDOB 50 Hz, torque PI double pole at most 20 Hz
-(below the 48.9 Hz antiresonance of Table I and the RFOB cutoff), velocity FF filter
+the velocity bandwidth), whose loop, broken at the motor-torque input, is
+stable with a sensitivity peak ``Ms = max |1/(1+L)| <= 3`` (distance >= 1/3
+from -1: gain margin >= 3.5 dB, phase margin >= 19 deg), with the one-sample
+computation delay of the bench included. The LDOB cutoff is then the highest
+of 50, 40, ... 5 Hz for which the load-side torque control loop meets the same
+rule (Table I, ideal velocities: 25 Hz; at 50 Hz that loop has Ms of about
+8; with the bench's 500 Hz pseudo-differential velocities: 10 Hz). Pass the
+controller's velocity estimation as ``sensors`` to design for it. A candidate
+whose LTC loop cannot meet the rule with any of these cutoffs is passed over
+for the next slower one, so every design serves both modes.
+
+These are modest margins: the paper's pole placement of the torque PI on
+``K/s`` ignores the RFOB low-pass and the velocity-loop lag, which lowers the
+damping of the torque loop (Table I: Ms = 2.46 at 200 Hz / 20 Hz, and a 1 N m
+step overshoots by about 50 %). The cap of 200 Hz keeps the 20-bit encoder
+quantization, amplified by ``C_P``, small in the motor torque. With Table I
+the loop is conditionally stable (the joint-torque PI and the DOB integrate),
+so classical crossover margins are reported but the criterion is ``Ms``; its
+peak sits near the torque-loop crossover (about 16 Hz), not the velocity loop.
+RFOB 50 Hz (paper), torque PI double pole at most 20 Hz (below the 48.9 Hz
+antiresonance of Table I and the RFOB cutoff), velocity FF filter
 Q_FF at 500 Hz, FF pseudo-differential at 100 Hz (the paper lowers it to 10 Hz
 on the bench to stay within the motor torque).
 """
@@ -40,9 +48,12 @@ import control
 import numpy as np
 
 from twoinertia.controller import N_DYN, STATE_SIZE, ControllerDesign, controller_step
+from twoinertia.discretize import to_control
 from twoinertia.params import ParameterError, PlantParams
+from twoinertia.sensors import SensorConfig
 
 __all__ = [
+    "DEFAULT_SENSORS",
     "DesignError",
     "LoopReport",
     "controller_ss",
@@ -53,6 +64,7 @@ __all__ = [
     "export_control",
 ]
 
+DEFAULT_SENSORS = SensorConfig(velocity="pseudo", velocity_cutoff_Hz=500.0)
 MAX_MS = 3.0  # sensitivity peak: guarantees GM >= 3.5 dB and PM >= 19 deg (disk)
 
 
@@ -144,8 +156,60 @@ def _delay(dt: float) -> control.StateSpace:
     return control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], dt)
 
 
+def _measured_plant(
+    params: PlantParams, dt: float, delay: bool, sensors: SensorConfig | None
+) -> tuple[control.StateSpace, np.ndarray]:
+    """ZOH plant ``T_M -> [omega_M, omega_L]`` as the controller measures them.
+
+    States ``[theta_M, theta_L, omega_M, omega_L]`` (+ the held torque with
+    ``delay``, + the velocity estimators' states). Returns the system and the
+    row giving ``T_s`` from its states.
+    """
+    p = params
+    c = p.c_contact
+    A = np.array(
+        [
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [-p.K / p.J_M, p.K / p.J_M, -(p.D_M + c) / p.J_M, c / p.J_M],
+            [p.K / p.J_L, -p.K / p.J_L, c / p.J_L, -(p.D_L + c) / p.J_L],
+        ]
+    )
+    B = np.array([[0.0], [0.0], [1.0 / p.J_M], [0.0]])
+    sysd = control.c2d(control.ss(A, B, np.eye(4), np.zeros((4, 1))), dt, method="zoh")
+    Ap, Bp = sysd.A, sysd.B
+    if delay:  # the command computed at t_k is applied from t_{k+1}
+        Ap = np.block([[Ap, Bp], [np.zeros((1, 5))]])
+        Bp = np.vstack([np.zeros((4, 1)), [[1.0]]])
+    npl = Ap.shape[0]
+    sel = np.zeros((4, npl))
+    sel[:, :4] = np.eye(4)
+    ts_row = np.array([p.K, -p.K, c, -c]) @ sel
+    if sensors is None or sensors.velocity == "ideal":
+        return control.ss(Ap, Bp, sel[2:4], np.zeros((2, 1)), dt), ts_row
+    # Velocity estimated from the angles, one estimator per side.
+    if sensors.velocity == "pseudo":
+        v = to_control(sensors.coefficients(dt)[3:8], dt)
+    else:
+        v = control.tf([1.0, -1.0], [dt, 0.0], dt)
+    v = control.ss(v)
+    Av = np.kron(np.eye(2), v.A)
+    Bv = np.kron(np.eye(2), v.B)
+    Cv = np.kron(np.eye(2), v.C)
+    Dv = np.kron(np.eye(2), v.D)
+    C_ang = sel[0:2]
+    nv = Av.shape[0]
+    A_m = np.block([[Ap, np.zeros((npl, nv))], [Bv @ C_ang, Av]])
+    B_m = np.vstack([Bp, np.zeros((nv, 1))])
+    C_m = np.hstack([Dv @ C_ang, Cv])
+    return control.ss(A_m, B_m, C_m, np.zeros((2, 1)), dt), np.hstack([ts_row, np.zeros(nv)])
+
+
 def loop_report(
-    design: ControllerDesign, params: PlantParams | None = None, delay: bool = False
+    design: ControllerDesign,
+    params: PlantParams | None = None,
+    delay: bool = False,
+    sensors: SensorConfig | None = None,
 ) -> LoopReport:
     """Closed-loop poles and the margins at the motor-torque input.
 
@@ -157,29 +221,36 @@ def loop_report(
         The true plant (default: the design's nominal model).
     delay : bool
         Include a one-sample computation delay.
+    sensors : SensorConfig, optional
+        Velocity estimation from the angles (backward difference or
+        pseudo-differential) in the loop; default ideal velocities.
+        Quantization is not linear and is left out.
+
+    Notes
+    -----
+    The load's absolute angle is an eigenvalue at z = 1 that no torque
+    controller sees (nor should regulate); it is removed from the closed-loop
+    model (and so from the poles). The plant is the ZOH model with the
+    backlash closed.
     """
     params = params or design.nominal
     dt = design.dt
-    P = plant_ss_discrete(params, dt)
-    if delay:
-        P = control.series(_delay(dt), P)
+    Pm, ts_row = _measured_plant(params, dt, delay, sensors)
     Cs = controller_ss(design)
     Cw = Cs[0, [0, 1]]  # omega_M, omega_L -> T_M
-    Pw = P[[0, 1], 0]
-    L = -control.series(Pw, Cw)  # loop broken at the motor-torque input
+    L = -control.series(Pm, Cw)  # loop broken at the motor-torque input
     # Closed loop T_ref -> [T_s, T_M]: u = Cw y + C_ref T_ref.
-    Ap, Bp, Cp = P.A, P.B, P.C
+    Ap, Bp, Cpw = Pm.A, Pm.B, Pm.C
     Ac, Bc, Cc, Dc = Cs.A, Cs.B, Cs.C, Cs.D
-    Cpw = Cp[:2]
     A_cl = np.block([[Ap + Bp @ Dc[:, :2] @ Cpw, Bp @ Cc], [Bc[:, :2] @ Cpw, Ac]])
     B_cl = np.vstack([Bp @ Dc[:, 2:3], Bc[:, 2:3]])
     C_cl = np.vstack(
-        [np.hstack([Cp[2:3], np.zeros((1, Ac.shape[0]))]), np.hstack([Dc[:, :2] @ Cpw, Cc])]
+        [np.hstack([ts_row[None, :], np.zeros((1, Ac.shape[0]))]), np.hstack([Dc[:, :2] @ Cpw, Cc])]
     )
     D_cl = np.vstack([[0.0], Dc[:, 2:3]])
+    A_cl, B_cl, C_cl = _drop_unobserved_integrator(A_cl, B_cl, C_cl)
     closed = control.ss(A_cl, B_cl, C_cl, D_cl, dt, inputs=["T_ref"], outputs=["T_s", "T_M"])
-    poles = np.linalg.eigvals(A_cl)
-    # Controller states that never move (switched-off blocks) give poles at 0; harmless.
+    poles = np.linalg.eigvals(A_cl)  # idle (switched-off) blocks give poles at 0: harmless
     radius = float(np.max(np.abs(poles)))
     m = _margins(L, dt)
     return LoopReport(
@@ -194,6 +265,29 @@ def loop_report(
         loop=L,
         closed_loop=closed,
     )
+
+
+def _drop_unobserved_integrator(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Remove the load's absolute angle: the eigenvalue z = 1 that no output sees.
+
+    With ``v`` its eigenvector (``A v = v``, ``C v = 0``) and ``T = [v, W]``
+    (``W`` an orthonormal basis of the complement), the coordinates along
+    ``W`` evolve on their own, so ``(W+ A W, W+ B, C W)`` is the same
+    input-output system without that mode (exact, no tolerance-based minreal).
+    """
+    w, V = np.linalg.eig(A)
+    i = int(np.argmin(np.abs(w - 1.0)))
+    v = np.real(V[:, i])
+    v /= np.linalg.norm(v)
+    if abs(w[i] - 1.0) > 1e-6 or np.linalg.norm(C @ v) > 1e-8 * max(1.0, np.linalg.norm(C)):
+        return A, B, C  # nothing to drop (an observed integrator stays)
+    T = np.linalg.qr(np.column_stack([v, np.eye(len(v))]))[0]
+    T[:, 0] = v
+    Ti = np.linalg.inv(T)
+    At, Bt, Ct = Ti @ A @ T, Ti @ B, C @ T
+    return At[1:, 1:], Bt[1:], Ct[:, 1:]
 
 
 def _margins(L: control.StateSpace, dt: float, n: int = 2500) -> dict[str, float]:
@@ -231,9 +325,11 @@ def _margins(L: control.StateSpace, dt: float, n: int = 2500) -> dict[str, float
     return out
 
 
-def _culprit(design: ControllerDesign, params: PlantParams, delay: bool) -> str:
-    inner = loop_report(design.replace(feedback=False), params, delay)
-    if inner.max_pole_radius > 1.0 + 1e-9:  # without the PI, T_s integrates: radius 1 is fine
+def _culprit(
+    design: ControllerDesign, params: PlantParams, delay: bool, sensors: SensorConfig | None
+) -> str:
+    inner = loop_report(design.replace(feedback=False), params, delay, sensors)
+    if inner.max_pole_radius > 1.0 + 1e-6:  # without the PI, T_s integrates: radius 1 is fine
         return "the drive-side velocity loop: lower f_vel_Hz or f_dob_Hz"
     return "the joint-torque PI: lower f_torque_Hz (or raise f_rfob_Hz)"
 
@@ -243,23 +339,24 @@ def check_design(
     params: PlantParams | None = None,
     *,
     delay: bool = False,
+    sensors: SensorConfig | None = None,
     force: bool = False,
     max_Ms: float = MAX_MS,
 ) -> LoopReport:
     """Raise `DesignError` (or warn, with ``force``) for an unstable or marginal loop."""
     params = params or design.nominal
-    rep = loop_report(design, params, delay)
+    rep = loop_report(design, params, delay, sensors)
     problem = None
     if not rep.stable:
         problem = (
             f"the linearised loop is unstable (max |pole| = {rep.max_pole_radius:.4f}); "
-            f"change {_culprit(design, params, delay)}"
+            f"change {_culprit(design, params, delay, sensors)}"
         )
     elif rep.sensitivity_peak > max_Ms:
         problem = (
             f"the loop is marginal: sensitivity peak Ms = {rep.sensitivity_peak:.2f} "
             f"> {max_Ms} (near {rep.gain_crossover_Hz:.0f} Hz); change "
-            f"{_culprit(design, params, delay)}"
+            f"{_culprit(design, params, delay, sensors)}"
         )
     if problem:
         if force:
@@ -280,6 +377,7 @@ def design_controller(
     f_vel_Hz: float | None = None,
     dob_ratio: float = 2.0,
     delay: bool = True,
+    sensors: SensorConfig | None = DEFAULT_SENSORS,
     force: bool = False,
     **options: Any,
 ) -> ControllerDesign:
@@ -297,6 +395,11 @@ def design_controller(
         DOB cutoff / velocity bandwidth when ``f_vel_Hz`` is picked.
     delay : bool
         Design for a one-sample computation delay (the bench has one).
+    sensors : SensorConfig or None
+        Velocity estimation the controller will run with; default
+        `DEFAULT_SENSORS`, the 500 Hz pseudo-differential of
+        `twoinertia.realtime.RealTimeController` and of the simulated bench
+        (None: ideal velocities, as in the paper's Section IV).
     force : bool
         Warn instead of raising on an unstable or marginal design.
     **options
@@ -306,7 +409,7 @@ def design_controller(
     if f_vel_Hz is not None:
         options.setdefault("f_dob_Hz", min(f_vel_Hz * dob_ratio, 0.45 / dt))
         design = ControllerDesign(nominal=params, dt=dt, f_vel_Hz=f_vel_Hz, **options)
-        check_design(design, params, delay=delay, force=force)
+        check_design(design, params, delay=delay, sensors=sensors, force=force)
         return design
     torque_grid = [options.pop("f_torque_Hz")] if "f_torque_Hz" in options else _TORQUE_GRID_HZ
     for f_t in torque_grid:  # the fastest torque loop first, then the fastest velocity loop
@@ -321,13 +424,40 @@ def design_controller(
                 f_torque_Hz=float(f_t),
                 **options,
             )
-            rep = loop_report(cand, params, delay)
-            if rep.stable and rep.sensitivity_peak <= MAX_MS:
+            rep = loop_report(cand, params, delay, sensors)
+            if not (rep.stable and rep.sensitivity_peak <= MAX_MS):
+                continue
+            if "f_ldob_Hz" in options:
                 return cand
+            fitted = _fit_ldob(cand, params, delay, sensors)
+            if fitted is not None:  # else: too little margin left for LTC, go slower
+                return fitted
     raise DesignError(
         f"no velocity bandwidth in 10-200 Hz with a torque pole in {list(torque_grid)} Hz gives "
-        f"a stable loop with Ms <= {MAX_MS}; lower f_torque_Hz or check the plant parameters"
+        f"a stable loop with Ms <= {MAX_MS} in both joint-torque and load-side torque control; "
+        "lower f_torque_Hz, set f_ldob_Hz, or check the plant parameters"
     )
+
+
+_LDOB_GRID_HZ = (50.0, 40.0, 30.0, 25.0, 20.0, 15.0, 10.0, 5.0)
+
+
+def _fit_ldob(
+    design: ControllerDesign, params: PlantParams, delay: bool, sensors: SensorConfig | None
+) -> ControllerDesign | None:
+    """Highest LDOB cutoff (50 to 5 Hz) whose load-side torque control loop meets ``MAX_MS``.
+
+    In LTC the LDOB estimate closes a further loop through the reference; with
+    a 50 Hz LDOB and the computation delay, Table I gives Ms of about 8 there.
+    The same cutoff serves both modes (in JTC the LDOB is only an observer).
+    None if no cutoff in the grid qualifies.
+    """
+    for f in _LDOB_GRID_HZ:
+        cand = design.replace(f_ldob_Hz=f)
+        rep = loop_report(cand.replace(mode="ltc"), params, delay, sensors)
+        if rep.stable and rep.sensitivity_peak <= MAX_MS:
+            return cand
+    return None
 
 
 def export_control(

@@ -1,0 +1,209 @@
+"""The simulated motor bench of Section V: what the experiments add to the ideal simulation.
+
+Section IV simulates the controller on the identified model with ideal
+measurements. Section V runs the same controller on the bench of Figs. 1-2.
+`BenchConfig` lists what differs there, each item a modelling choice stated
+with its reason (the paper gives only "20 bit encoders", "2 kHz", "high
+bandwidth torque sensor" and "to avoid exceeding maximum motor torque"):
+
+* **Encoders** -- 20 bits per revolution on both sides (6.0 urad per count);
+  the controller sees only the quantized angles.
+* **Velocities** -- computed from the quantized angles by the
+  pseudo-differential ``s/(tau s + 1)`` (Tustin) with cutoff
+  ``velocity_cutoff_Hz = 500 Hz``: 2.5 times the designed velocity-loop
+  bandwidth and half the Nyquist frequency. One encoder count per sample
+  (6 urad / 0.5 ms = 0.012 rad/s) is the velocity resolution.
+* **Computation delay** -- one sample: the motor torque computed at ``t_k`` is
+  applied from ``t_{k+1}`` (`twoinertia.simulate.simulate` ``delay=True``).
+  `twoinertia.design.design_controller` is told about it (``delay=True``).
+* **Torque sensor** -- the "measured" shaft torque is the true ``T_s`` passed
+  through a first-order low-pass of ``torque_sensor_cutoff_Hz = 500 Hz``
+  (`twoinertia.blocks.LowPass1`, Tustin at the controller's ``dt``) plus white
+  Gaussian noise of ``torque_sensor_noise_Nm = 0.01 N m`` (1 % of the 1 N m
+  references). A 1 kHz sensor would sit at the 2 kHz sampler's Nyquist
+  frequency, which a discrete block cannot represent; 500 Hz is still seven
+  times the 69 Hz resonance. The sensor is *not* in the loop: the controller
+  uses the RFOB estimate, the sensor is only logged (``extra['T_s_measured']``)
+  to compare with it (Figs. 11-12).
+* **Motor-torque noise** -- white Gaussian ``motor_torque_noise_Nm = 0.005 N m``
+  added to the applied motor torque (current ripple; 0.5 % of 1 N m).
+* **Torque limit** -- ``T_max = 5 N m``. The paper lowers the FF
+  pseudo-differential cutoff to 10 Hz "to avoid exceeding maximum motor
+  torque". On this model the inverse dead zone asks for about 2.4 N m at
+  10 Hz and about 20 N m at the design's 100 Hz, and the 1 N m step of
+  Figs. 8/11 about 3.3 N m; any limit above the step's demand and well below
+  20 N m reproduces the paper's statement, 5 N m is one. The limit saturates
+  the controller's command (its own anti-windup acts); the effective limit is
+  ``min(design.T_max, T_max)``.
+* **Load-side servo** -- the load motor holds the load with the PID position
+  loop `twoinertia.simulate.LoadServo` (its defaults, a 10 Hz loop), as in all
+  the paper's results.
+
+Noise is drawn from ``numpy.random.default_rng`` streams spawned from the
+``seed`` argument of `run_bench`, so a run is reproducible.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from dataclasses import replace as _replace
+from typing import Any
+
+import numpy as np
+
+from twoinertia.blocks import LowPass1
+from twoinertia.controller import ControllerDesign
+from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
+from twoinertia.sensors import SensorConfig
+from twoinertia.simulate import LoadServo, Trace, n_steps, simulate
+
+__all__ = ["BenchConfig", "run_bench", "quantize_angle"]
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """The simulated Section V bench (see the module docstring for each choice).
+
+    Parameters
+    ----------
+    encoder_bits : int
+        Encoder resolution on both sides [bits per revolution]. Paper: 20.
+    velocity_cutoff_Hz : float
+        Cutoff of the pseudo-differential giving the velocities from the
+        quantized angles [Hz].
+    delay : bool
+        One-sample computation delay.
+    torque_sensor_cutoff_Hz : float
+        First-order bandwidth of the shaft torque sensor [Hz].
+    torque_sensor_noise_Nm : float
+        Standard deviation of the sensor's white noise [N m], >= 0.
+    motor_torque_noise_Nm : float
+        Standard deviation of the white noise on the applied motor torque [N m], >= 0.
+    T_max : float
+        Motor torque limit [N m], > 0 (``math.inf`` for none).
+    servo : LoadServo or None
+        Load-side position servo; None leaves the load free.
+    """
+
+    encoder_bits: int = 20
+    velocity_cutoff_Hz: float = 500.0
+    delay: bool = True
+    torque_sensor_cutoff_Hz: float = 500.0
+    torque_sensor_noise_Nm: float = 0.01
+    motor_torque_noise_Nm: float = 0.005
+    T_max: float = 5.0
+    servo: LoadServo | None = field(default_factory=LoadServo)
+
+    def __post_init__(self) -> None:
+        # SensorConfig validates the encoder and the velocity filter.
+        self.sensors()
+        check_positive("torque_sensor_cutoff_Hz", self.torque_sensor_cutoff_Hz, "Hz")
+        check_nonnegative("torque_sensor_noise_Nm", self.torque_sensor_noise_Nm, "N m")
+        check_nonnegative("motor_torque_noise_Nm", self.motor_torque_noise_Nm, "N m")
+        if not (isinstance(self.T_max, (int, float)) and self.T_max > 0):
+            raise ParameterError(f"T_max must be > 0 N m (inf for no limit), got {self.T_max!r}")
+        if self.servo is not None and not isinstance(self.servo, LoadServo):
+            raise ParameterError(
+                f"servo must be a LoadServo or None, got {type(self.servo).__name__}"
+            )
+
+    def sensors(self) -> SensorConfig:
+        """What the controller measures: quantized angles, pseudo-differential velocities."""
+        return SensorConfig(
+            encoder_bits=self.encoder_bits,
+            velocity="pseudo",
+            velocity_cutoff_Hz=self.velocity_cutoff_Hz,
+        )
+
+    @property
+    def resolution(self) -> float:
+        """Angle per encoder count [rad]."""
+        return self.sensors().resolution
+
+    def replace(self, **changes: Any) -> BenchConfig:
+        """A copy with ``changes`` (validated)."""
+        return _replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """All settings, JSON-ready (the servo as its gains, or None)."""
+        d = asdict(self)
+        d["servo"] = None if self.servo is None else asdict(self.servo)
+        return d
+
+
+def quantize_angle(theta: Any, bits: int) -> np.ndarray:
+    """Encoder reading of ``theta`` [rad]: the nearest multiple of ``2 pi / 2**bits``."""
+    q = 2.0 * math.pi / 2.0**bits
+    return q * np.round(np.asarray(theta, dtype=float) / q)
+
+
+def _noise(rng: np.random.Generator, sigma: float, n: int) -> np.ndarray | None:
+    return None if sigma == 0.0 else sigma * rng.standard_normal(n)
+
+
+def run_bench(
+    params: PlantParams,
+    design: ControllerDesign,
+    T_ref: Any,
+    duration: float,
+    *,
+    d_L: Any = None,
+    config: BenchConfig | None = None,
+    seed: int = 0,
+    x0: tuple[float, float, float, float] | None = None,
+) -> Trace:
+    """Run the Fig. 7 controller on the simulated bench.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The true plant.
+    design : ControllerDesign
+        The controller (its ``dt`` is the sampling period).
+    T_ref : float, array or callable f(t)
+        Joint-torque reference (JTC) or load-side torque reference (LTC) [N m].
+    duration : float
+        Run length [s], a whole number of periods.
+    d_L : float, array or callable, optional
+        Load-side disturbance [N m].
+    config : BenchConfig, optional
+        The bench (default `BenchConfig()`).
+    seed : int
+        Seed of the motor-torque and torque-sensor noise.
+    x0 : 4-tuple, optional
+        Initial plant state (default at rest in the middle of the dead zone).
+
+    Returns
+    -------
+    Trace
+        As `twoinertia.simulate.simulate`, with ``extra['T_s_measured']`` [N m]
+        (torque-sensor reading at ``t_k``) added.
+    """
+    config = BenchConfig() if config is None else config
+    if not isinstance(config, BenchConfig):
+        raise ParameterError(f"config must be a BenchConfig, got {type(config).__name__}")
+    n = n_steps(duration, design.dt)
+    rng_motor, rng_sensor = (
+        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)
+    )
+    T_max = min(design.T_max, config.T_max)
+    if T_max != design.T_max:
+        design = design.replace(T_max=T_max)
+    trace = simulate(
+        params,
+        design,
+        T_ref,
+        duration,
+        servo=config.servo,
+        d_L=d_L,
+        sensors=config.sensors(),
+        delay=config.delay,
+        T_M_noise=_noise(rng_motor, config.motor_torque_noise_Nm, n),
+        x0=x0,
+    )
+    sensor = LowPass1(config.torque_sensor_cutoff_Hz, design.dt).simulate(trace.T_s)
+    noise = _noise(rng_sensor, config.torque_sensor_noise_Nm, n)
+    if noise is not None:
+        sensor = sensor + noise
+    return _replace(trace, extra={**trace.extra, "T_s_measured": sensor})

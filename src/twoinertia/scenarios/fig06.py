@@ -1,0 +1,88 @@
+"""Fig. 6: backlash identification on the bench (Section II-C, eq. (1)).
+
+The run is `twoinertia.ident.experiments.backlash_experiment`: drive-side
+velocity control (a 30 Hz PI on the 20-bit encoder's backward difference)
+follows a triangular velocity reference of peak ``speed_rad_s`` and period
+``reversal_period_s``, so the motor reverses twice per period and the free load
+is left behind: the torsion angle crosses the gap each time.
+`twoinertia.ident.identify_backlash` takes ``2 eps`` from the encoder angles at
+separation (``t1``) and contact (``t2``), averaged over the reversals, as the
+paper does ("using the angles at t1, t2 obtained by the encoders"); the eq. (1)
+integral of the torsional velocity is reported alongside.
+
+The impact at ``t2`` compresses the contact by about ``v_impact / omega``, so
+the estimate is biased high by an amount that grows with the acceleration of
+the reversal; the experiment's defaults (0.15 rad/s, 0.8 s) keep it below 1 %.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from twoinertia.bench import BenchConfig
+from twoinertia.ident import Log, identify_backlash
+from twoinertia.ident.experiments import backlash_experiment
+from twoinertia.params import PlantParams
+from twoinertia.scenarios.base import Case, CaseResult
+
+__all__ = ["CASES"]
+
+_DT = 5e-4
+
+
+def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+    run = backlash_experiment(
+        params,
+        duration=s["duration_s"],
+        dt=_DT,
+        speed_rad_s=s["speed_rad_s"],
+        reversal_period_s=s["reversal_period_s"],
+        encoder_bits=BenchConfig().encoder_bits,
+        seed=s["seed"],
+    )
+    log = Log(
+        t=run["t"],
+        tau_M=run["tau_M"],
+        theta_M=run["theta_M"],
+        theta_L=run["theta_L"],
+        source="fig06 bench run",
+    )
+    res = identify_backlash(log, method="angles")
+    res_int = identify_backlash(log, method="integral")
+    metrics = {
+        "eps_true_mrad": params.eps * 1e3,
+        "eps_identified_mrad": res.eps * 1e3,
+        "eps_identified_integral_mrad": res_int.eps * 1e3,
+        "eps_error_pct": 100.0 * (res.eps / params.eps - 1.0) if params.eps > 0 else math.nan,
+        "eps_std_mrad": res.eps_std * 1e3,
+        "n_traversals": float(res.n_traversals),
+    }
+    data = {
+        "t_s": np.asarray(run["t"]),
+        "theta_M_rad": np.asarray(run["theta_M"]),
+        "theta_L_rad": np.asarray(run["theta_L"]),
+        "dtheta_measured_rad": log.dtheta,
+        "omega_ref_rad_s": np.asarray(run["omega_ref"]),
+        "tau_M_Nm": np.asarray(run["tau_M"]),
+        "T_s_Nm": np.asarray(run["T_s"]),
+        "t1_s": np.array([a for a, _, _ in res.traversals]),
+        "t2_s": np.array([b for _, b, _ in res.traversals]),
+        "width_rad": np.array([w for _, _, w in res.traversals]),
+    }
+    settings = {**s, "identification": res.to_dict()}
+    return CaseResult("fig06_backlash", "Fig. 6", {}, metrics, settings, data, primary="data")
+
+
+CASES = (
+    Case(
+        "fig06_backlash",
+        "Fig. 6",
+        "backlash identification: drive-side velocity control reversing the motor, "
+        "eps from the encoder angles at separation and contact",
+        {"speed_rad_s": 0.15, "reversal_period_s": 0.8, "duration_s": 4.0, "seed": 0},
+        _run,
+    ),
+)

@@ -1,0 +1,238 @@
+"""Tests of the case registry `twoinertia.scenarios`: keys, settings, results, metric names."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from twoinertia.compensation import tune_K_sig
+from twoinertia.design import _LDOB_GRID_HZ as LDOB_GRID_HZ
+from twoinertia.design import DEFAULT_SENSORS, MAX_MS, loop_report
+from twoinertia.params import ParameterError, PlantParams
+from twoinertia.scenarios import CASES, CaseResult, base_design, get_case
+from twoinertia.scenarios.base import STUCK_BAND_NM
+
+REQUIRED = (
+    "fig04_frf",
+    "fig06_backlash",
+    "fig08_step_free",
+    "fig08_step_servo",
+    "fig09_sine_nocomp",
+    "fig09_sine_invdz",
+    "fig09_sine_linear",
+    "fig10_disturbance_jtc",
+    "fig10_disturbance_ltc",
+    "fig11_step_bench",
+    "fig12_sine_nocomp_bench",
+    "fig13_sine_invdz_bench",
+    "fig15_disturbance_jtc_bench",
+    "fig15_disturbance_ltc_bench",
+    "fig16_models",
+    "fig17_sine_sigmoid_paper_bench",
+    "fig17_sine_sigmoid_tuned_bench",
+)
+SINE_KEYS = (
+    "rms_error_Nm",
+    "max_error_after_reversal_Nm",
+    "stuck_time_s",
+    "peak_motor_torque_Nm",
+    "peak_motor_torque_at_reversal_Nm",
+)
+STEP_KEYS = (
+    "rms_error_Nm",
+    "overshoot_pct",
+    "rise_time_s",
+    "settling_time_s",
+    "peak_motor_torque_Nm",
+)
+DIST_KEYS = ("rms_joint_torque_error_Nm", "rms_load_torque_error_Nm")
+
+
+def test_registry_holds_every_required_case() -> None:
+    missing = [k for k in REQUIRED if k not in CASES]
+    assert missing == []
+    for name, case in CASES.items():
+        assert case.name == name
+        assert name.startswith("fig")
+        assert case.figure.startswith("Fig")
+        assert case.description
+
+
+def test_unknown_case_names_the_known_ones() -> None:
+    with pytest.raises(ParameterError, match="fig09_sine_invdz"):
+        get_case("fig99_nothing")
+
+
+def test_unknown_setting_raises_naming_the_known_ones() -> None:
+    with pytest.raises(ParameterError, match=r"unknown setting\(s\) bogus.*freq_Hz"):
+        CASES["fig09_sine_invdz"].run(bogus=1)
+
+
+@pytest.mark.parametrize(("value", "expected"), [("3", 3.0), (2, 2.0), ("1.5e0", 1.5)])
+def test_settings_are_converted_to_the_default_type(value: object, expected: float) -> None:
+    s = CASES["fig09_sine_invdz"].settings(freq_Hz=value)
+    assert s["freq_Hz"] == expected
+    assert isinstance(s["freq_Hz"], float)
+
+
+def test_boolean_and_integer_settings_parse_cli_strings() -> None:
+    s = CASES["fig08_step_servo"].settings(servo="false")
+    assert s["servo"] is False
+    s = CASES["fig13_sine_invdz_bench"].settings(seed="4")
+    assert s["seed"] == 4
+    with pytest.raises(ParameterError, match="integer"):
+        CASES["fig13_sine_invdz_bench"].settings(seed="4.5")
+    with pytest.raises(ParameterError, match="true or false"):
+        CASES["fig08_step_servo"].settings(servo="maybe")
+    with pytest.raises(ParameterError, match="number"):
+        CASES["fig09_sine_invdz"].settings(freq_Hz="fast")
+
+
+def test_defaults_are_shared_by_compared_cases() -> None:
+    """The compared cases of one figure use the same reference (the brief's rule)."""
+    groups = [
+        (
+            "fig09_sine_nocomp",
+            "fig09_sine_invdz",
+            "fig09_sine_linear",
+            "fig12_sine_nocomp_bench",
+            "fig13_sine_invdz_bench",
+            "fig17_sine_sigmoid_paper_bench",
+            "fig17_sine_sigmoid_tuned_bench",
+        ),
+        ("fig08_step_free", "fig08_step_servo", "fig11_step_bench"),
+        (
+            "fig10_disturbance_jtc",
+            "fig10_disturbance_ltc",
+            "fig15_disturbance_jtc_bench",
+            "fig15_disturbance_ltc_bench",
+        ),
+    ]
+    for group in groups:
+        keys = ("amplitude_Nm", "freq_Hz", "duration_s", "t_step_s", "ref_cutoff_Hz", "d_L_Nm")
+        for k in keys:
+            values = {CASES[n].defaults.get(k) for n in group if k in CASES[n].defaults}
+            assert len(values) <= 1, (group, k, values)
+    assert CASES["fig10_disturbance_jtc"].defaults["t_dist_s"] == 0.30
+    assert CASES["fig15_disturbance_ltc_bench"].defaults["t_dist_s"] == 0.25
+    assert CASES["fig13_sine_invdz_bench"].defaults["f_pd_Hz"] == 10.0
+    assert CASES["fig17_sine_sigmoid_paper_bench"].defaults["K_sig"] == 0.050
+    assert CASES["fig17_sine_sigmoid_paper_bench"].defaults["a"] == 5000.0
+
+
+def test_base_design_meets_the_margin_rule_in_both_modes() -> None:
+    p = PlantParams()
+    d = base_design(p)
+    assert d.f_ldob_Hz in LDOB_GRID_HZ
+    linear = p.replace(eps=0.0)
+    for mode in ("jtc", "ltc"):
+        rep = loop_report(d.replace(mode=mode), linear, delay=True, sensors=DEFAULT_SENSORS)
+        assert rep.stable
+        assert rep.sensitivity_peak <= MAX_MS
+    higher = [f for f in LDOB_GRID_HZ if f > d.f_ldob_Hz]
+    if higher:  # the next higher cutoff breaks the rule (it is the highest that meets it)
+        rep = loop_report(
+            d.replace(mode="ltc", f_ldob_Hz=min(higher)),
+            linear,
+            delay=True,
+            sensors=DEFAULT_SENSORS,
+        )
+        assert not (rep.stable and rep.sensitivity_peak <= MAX_MS)
+
+
+@pytest.fixture(scope="module")
+def sine_invdz() -> CaseResult:
+    return CASES["fig09_sine_invdz"].run()
+
+
+def test_case_result_carries_traces_metrics_settings(sine_invdz: CaseResult) -> None:
+    r = sine_invdz
+    assert r.name == "fig09_sine_invdz"
+    assert set(SINE_KEYS) <= set(r.metrics)
+    assert all(isinstance(v, float) for v in r.metrics.values())
+    assert r.settings["compensation"] == "inverse_dead_zone"
+    assert r.settings["eps_mrad"] == 6.0
+    tr = r.trace
+    n = int(round(r.settings["duration_s"] / base_design(PlantParams()).dt))
+    assert tr.t.size == n
+    np.testing.assert_allclose(tr.extra["T_ref"], np.sin(2 * np.pi * 2.0 * tr.t), atol=1e-12)
+    table = r.table()
+    assert list(table)[:2] == ["t", "theta_M"]
+    assert "T_s_hat" in table
+
+
+def test_overrides_change_the_run() -> None:
+    base = CASES["fig09_sine_nocomp"].run()
+    other = CASES["fig09_sine_nocomp"].run(amplitude_Nm=0.5, duration_s=1.0)
+    assert other.settings["amplitude_Nm"] == 0.5
+    assert other.trace.t.size == base.trace.t.size // 2
+    assert np.max(np.abs(other.trace.extra["T_ref"])) == pytest.approx(0.5, rel=1e-3)
+
+
+def test_params_set_the_plant_and_eps_mrad_its_backlash() -> None:
+    base = CASES["fig09_sine_nocomp"].run()
+    heavier = CASES["fig09_sine_nocomp"].run(PlantParams(J_L=2.1e-3))
+    assert not np.array_equal(base.trace.T_s, heavier.trace.T_s)
+    # The plant's dead zone is the eps_mrad setting (the nominal eps stays the params' one).
+    wider = CASES["fig09_sine_nocomp"].run(eps_mrad=12.0)
+    assert wider.metrics["stuck_time_s"] > base.metrics["stuck_time_s"]
+
+
+@pytest.mark.parametrize("name", ["fig08_step_free", "fig11_step_bench"])
+def test_step_cases_report_step_metrics(name: str) -> None:
+    r = CASES[name].run()
+    assert set(STEP_KEYS) <= set(r.metrics)
+    assert r.metrics["rise_time_s"] > 0
+    assert r.trace.extra["T_ref"][-1] == pytest.approx(1.0, rel=1e-6)
+
+
+@pytest.mark.parametrize("name", ["fig10_disturbance_ltc", "fig15_disturbance_jtc_bench"])
+def test_disturbance_cases_apply_the_step_disturbance(name: str) -> None:
+    r = CASES[name].run()
+    assert set(DIST_KEYS) <= set(r.metrics)
+    tr = r.trace
+    t_dist = r.settings["t_dist_s"]
+    assert np.all(tr.d_L[tr.t < t_dist - 1e-9] == 0.0)
+    assert np.all(tr.d_L[tr.t >= t_dist] == 0.5)
+
+
+@pytest.mark.parametrize("name", ["fig12_sine_nocomp_bench", "fig17_sine_sigmoid_tuned_bench"])
+def test_bench_cases_log_the_torque_sensor(name: str) -> None:
+    r = CASES[name].run()
+    assert "T_s_measured" in r.trace.extra
+    assert "rms_estimation_error_Nm" in r.metrics
+    assert set(SINE_KEYS) <= set(r.metrics)
+
+
+def test_tuned_sigmoid_uses_the_section_vi_rule() -> None:
+    r = CASES["fig17_sine_sigmoid_tuned_bench"].run()
+    assert r.settings["K_sig"] == pytest.approx(tune_K_sig(6e-3, 5000.0), rel=1e-12)
+    assert r.settings["K_sig"] == pytest.approx(0.0141, abs=5e-5)  # compensation module docs
+    assert r.settings["compensation"] == "sigmoid"
+
+
+def test_bench_seed_changes_only_the_noise() -> None:
+    a = CASES["fig13_sine_invdz_bench"].run(seed=1)
+    b = CASES["fig13_sine_invdz_bench"].run(seed=2)
+    assert not np.array_equal(a.trace.extra["T_s_measured"], b.trace.extra["T_s_measured"])
+    # The noise is small: the errors agree to within a tenth of the stuck band.
+    assert abs(a.metrics["rms_error_Nm"] - b.metrics["rms_error_Nm"]) < 0.1 * STUCK_BAND_NM
+
+
+def test_frf_case_exports_its_data() -> None:
+    r = CASES["fig04_frf"].run()
+    table = r.table()
+    assert "f_Hz" in table and "H_M_measured_re" in table and "H_M_measured_im" in table
+    assert math.isfinite(r.metrics["f_resonance_fit_Hz"])
+
+
+def test_models_case_curves_are_odd_and_the_tuned_intercept_is_eps() -> None:
+    r = CASES["fig16_models"].run()
+    x = r.data["x_rad"]
+    for k in ("smoothed_paper_rad", "smoothed_tuned_rad", "inverse_dead_zone_rad"):
+        np.testing.assert_allclose(r.data[k], -r.data[k][::-1], atol=1e-15)
+    np.testing.assert_allclose(r.metrics["intercept_tuned_mrad"], 6.0, rtol=1e-9)
+    np.testing.assert_allclose(r.metrics["intercept_paper_mrad"], 23.6965, rtol=1e-5)
+    assert x.size == r.settings["n_points"]

@@ -1,0 +1,96 @@
+"""The full reproduction run, once: files, metrics.json structure, claims, report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from twoinertia.params import ParameterError
+from twoinertia.reproduce import CLAIMS, figures, reproduce
+from twoinertia.scenarios import CASES
+
+PNG = b"\x89PNG\r\n\x1a\n"
+METRIC_NAMES = (
+    "rms_error_Nm",
+    "max_error_after_reversal_Nm",
+    "stuck_time_s",
+    "peak_motor_torque_Nm",
+    "peak_motor_torque_at_reversal_Nm",
+    "overshoot_pct",
+    "rise_time_s",
+    "settling_time_s",
+    "rms_load_torque_error_Nm",
+    "rms_joint_torque_error_Nm",
+    "rms_estimation_error_Nm",
+)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory) -> tuple[Path, dict, list]:
+    out = tmp_path_factory.mktemp("reproduction")
+    calls: list[tuple[int, int, str]] = []
+    payload = reproduce(out, progress=lambda d, t, msg: calls.append((d, t, msg)))
+    return out, payload, calls
+
+
+def test_every_case_figure_and_file_is_written(run) -> None:
+    out, payload, _ = run
+    assert set(payload["cases"]) == set(CASES)
+    for f in figures():
+        assert (out / f"{f.id}.png").read_bytes().startswith(PNG)
+    assert (out / "index.html").exists()
+    on_disk = json.loads((out / "metrics.json").read_text())
+    assert set(on_disk) >= {"params", "design", "cases", "claims"}
+    assert on_disk["params"]["eps"] == 0.006
+    assert on_disk["design"]["f_ldob_Hz"] == payload["design"]["f_ldob_Hz"]
+
+
+def test_the_brief_s_metric_names_all_appear(run) -> None:
+    _, payload, _ = run
+    seen = {k for m in payload["cases"].values() for k in m}
+    assert set(METRIC_NAMES) <= seen
+
+
+def test_progress_counts_every_step(run) -> None:
+    _, _, calls = run
+    total = calls[0][1]
+    assert [c[0] for c in calls] == list(range(1, total + 1))
+    assert total == len(CASES) + len(figures()) + 1
+
+
+def test_every_claim_is_checked_with_numbers_and_margin(run) -> None:
+    _, payload, _ = run
+    claims = payload["claims"]
+    assert [c["id"] for c in claims] == [c.id for c in CLAIMS]
+    for c in claims:
+        assert isinstance(c["passed"], bool)
+        assert any(ch.isdigit() for ch in c["evidence"])
+        assert c["margin"]
+
+
+def test_failed_claims_are_listed_as_discrepancies(run) -> None:
+    out, payload, _ = run
+    failed = [c["id"] for c in payload["claims"] if not c["passed"]]
+    topics = [d["topic"] for d in payload["discrepancies"]]
+    for cid in failed:
+        assert f"Failed claim {cid}" in topics
+    assert any("71" in d["paper"] and "69.1" in d["ours"] for d in payload["discrepancies"])
+    assert any("23.7" in d["ours"] and "0.0141" in d["ours"] for d in payload["discrepancies"])
+    html = (out / "index.html").read_text()
+    assert "Where the paper does not add up" in html
+    assert f"{len(payload['claims']) - len(failed)} of {len(payload['claims'])} claims pass" in html
+
+
+def test_unknown_or_empty_selection_raises(tmp_path: Path) -> None:
+    with pytest.raises(ParameterError, match="unknown case"):
+        reproduce(tmp_path, only=["fig00_nothing"])
+    with pytest.raises(ParameterError, match="no case"):
+        reproduce(tmp_path, only=[])
+
+
+def test_subset_skips_figures_and_claims_it_cannot_support(tmp_path: Path) -> None:
+    payload = reproduce(tmp_path, only=["fig16_models"])
+    assert [c["id"] for c in payload["claims"]] == ["fig16_preset_matches_rule"]
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == ["fig16.png"]
