@@ -94,3 +94,45 @@ def test_subset_skips_figures_and_claims_it_cannot_support(tmp_path: Path) -> No
     payload = reproduce(tmp_path, only=["fig16_models"])
     assert [c["id"] for c in payload["claims"]] == ["fig16_preset_matches_rule"]
     assert sorted(p.name for p in tmp_path.glob("*.png")) == ["fig16.png"]
+
+
+def test_report_page_renders_every_figure_in_headless_chromium(run, tmp_path: Path) -> None:
+    import re
+    import subprocess
+
+    from test_report import (
+        CHROMIUM_FLAGS,
+        CHROMIUM_TIMEOUT_S,
+        IMAGE_CHECK_SCRIPT,
+        _chromium,
+        _in_ci,
+    )
+
+    browser = _chromium()
+    if browser is None:
+        if _in_ci():
+            pytest.fail("chromium not found, but CI is set: CI must install chromium")
+        pytest.skip("chromium not installed (set CI=true to make this a failure)")
+    out, _, _ = run
+    page = (out / "index.html").read_text(encoding="utf-8")
+    n_img = page.count("<img ")
+    assert n_img == len(list(out.glob("*.png")))  # one embedded image per figure file
+    probe = tmp_path / "probe.html"
+    probe.write_text(page.replace("</body>", IMAGE_CHECK_SCRIPT + "</body>"), encoding="utf-8")
+    dom = subprocess.run(
+        [
+            browser,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--virtual-time-budget=5000",
+            "--dump-dom",
+            probe.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=CHROMIUM_TIMEOUT_S,
+        check=False,
+    )
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    assert re.search(rf'data-images-ok="{n_img}/{n_img}"', dom.stdout), "a figure did not render"
+    assert "Where the paper does not add up" in dom.stdout
