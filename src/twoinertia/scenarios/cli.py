@@ -152,8 +152,8 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--out",
         metavar="DIR",
-        default="reproduction",
-        help="output directory (default ./reproduction)",
+        default="twoinertia-report",
+        help="output directory (default ./twoinertia-report)",
     )
     p.add_argument(
         "--only",
