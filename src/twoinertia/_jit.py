@@ -6,8 +6,8 @@ reference-counting runtime (``_nrt=False``). Kernels never allocate: their
 arrays (tables, states, scratch space, logs) come from the caller. Without the
 runtime, passing arrays between kernels costs no atomic reference-count
 updates, which otherwise dominate a small per-sample kernel (measured: 45 ns
-of a 50 ns sensor step). Only the ``contract`` fast-math flag is set (fused
-multiply-add); NaN and inf keep their IEEE meaning, so finiteness checks hold.
+of a 50 ns sensor step). No fast-math flags: IEEE semantics everywhere (and
+the fused multiply-add of ``contract`` measured slower here).
 Loops that do allocate use plain ``numba.njit``.
 """
 
@@ -20,9 +20,20 @@ import numba
 
 F = TypeVar("F", bound=Callable)
 
-__all__ = ["kernel"]
+__all__ = ["kernel", "kernel_inline"]
 
 
 def kernel(fn: F) -> F:
     """Compile ``fn`` as an allocation-free, cached numba kernel."""
-    return numba.njit(cache=True, _nrt=False, fastmath={"contract"})(fn)  # type: ignore[call-overload,no-any-return]
+    return numba.njit(cache=True, _nrt=False)(fn)  # type: ignore[call-overload,no-any-return]
+
+
+def kernel_inline(fn: F) -> F:
+    """`kernel`, inlined by numba into its callers (for the per-sample step of the loops).
+
+    Measured on BENCH-A: calling `twoinertia.simulate.log_and_advance` as a
+    function costs 5 ns a sample; inlined into an allocation-free loop it does not.
+    Only for kernels whose callers are themselves `kernel`s: inlined into a loop
+    that uses the reference-counting runtime, array views become refcounted.
+    """
+    return numba.njit(cache=True, _nrt=False, inline="always")(fn)  # type: ignore[call-overload,no-any-return]

@@ -48,7 +48,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-from twoinertia._jit import kernel
+from twoinertia._jit import kernel, kernel_inline
 from twoinertia.params import ParameterError, PlantParams, check_positive
 
 __all__ = [
@@ -85,7 +85,9 @@ _ROW_NEXT = 45  # 2 rows: next location when guard j fires, per location
 _ROW_MODE = 47  # mode of each location
 _ROW_NG = 48  # number of active guards of each location
 _ROW_ORDER = 49  # [Taylor order used on the slow path]
-_N_ROWS = 50
+_ROW_GPHI = 50  # 5 x 2: guard at the end of the step as a row on the start z: G [Phi z; u; 1]
+_ROW_GDPHI = 60  # 5 x 2: the same for the guard's derivative
+_N_ROWS = 70
 _NZ = 7
 _NT = TAYLOR_ORDER + 1
 # State array: [theta_M, theta_L, omega_M, omega_L, location, scratch...]; the
@@ -192,6 +194,13 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
             g = never if linear else np.asarray(g, dtype=float)
             tab[_ROW_G + 2 * loc + j] = g
             tab[_ROW_GD + 2 * loc + j] = g @ M
+            # Rows on the start state giving the end-of-step values directly, so the
+            # fast path's guard checks do not wait for the propagated state.
+            Phi = tab[_ROW_PHI + 4 * mode : _ROW_PHI + 4 * mode + 4]
+            for row, base in ((_ROW_GPHI, g), (_ROW_GDPHI, g @ M)):
+                end = base[:4] @ Phi
+                end[4:] += base[4:]
+                tab[row + 2 * loc + j] = end
             tab[_ROW_NEXT + j, loc] = nxt
         tab[_ROW_MODE, loc] = POS if linear else mode
         tab[_ROW_NG, loc] = 0 if linear else sum(g is not never for g, _ in pair)
@@ -235,7 +244,7 @@ def initial_state(
     return xs
 
 
-@kernel
+@kernel_inline
 def joint_torque(tab: np.ndarray, xs: np.ndarray) -> float:
     """Shaft torque ``T_s`` [N m] of the plant state ``xs`` (mode-consistent)."""
     mode = int(tab[_ROW_MODE, int(xs[4])])
@@ -248,7 +257,7 @@ def joint_torque(tab: np.ndarray, xs: np.ndarray) -> float:
     return K * (dth + off) + c * ddth
 
 
-@kernel
+@kernel_inline
 def _row_dot(tab, r, z0, z1, z2, z3, z4, z5):
     return (
         tab[r, 0] * z0
@@ -401,7 +410,7 @@ def _advance_events(tab, xs, T_M, T_ext, h):
             return events
 
 
-@kernel
+@kernel_inline
 def _advance_interval(tab, xs, T_M, T_ext, h):
     loc = int(xs[4])
     r = _ROW_PHI + 4 * int(tab[_ROW_MODE, loc])
@@ -412,19 +421,20 @@ def _advance_interval(tab, xs, T_M, T_ext, h):
     b3 = _row_dot(tab, r + 3, a0, a1, a2, a3, T_M, T_ext)
     safe = True
     for j in range(int(tab[_ROW_NG, loc])):
-        rg = _ROW_G + 2 * loc + j
-        g1 = _row_dot(tab, rg, b0, b1, b2, b3, T_M, T_ext)
+        i = 2 * loc + j
+        g1 = _row_dot(tab, _ROW_GPHI + i, a0, a1, a2, a3, T_M, T_ext)
         if g1 < 0.0:
             safe = False
             break
-        rd = _ROW_GD + 2 * loc + j
-        d0 = _row_dot(tab, rd, a0, a1, a2, a3, T_M, T_ext)
-        d1 = _row_dot(tab, rd, b0, b1, b2, b3, T_M, T_ext)
-        if d0 < 0.0 and d1 > 0.0:
+        d1 = _row_dot(tab, _ROW_GDPHI + i, a0, a1, a2, a3, T_M, T_ext)
+        if d1 <= 0.0:  # no minimum can lie inside: g is falling at the end
+            continue
+        d0 = _row_dot(tab, _ROW_GD + i, a0, a1, a2, a3, T_M, T_ext)
+        if d0 < 0.0:
             # The guard has a minimum inside the step. The cubic Hermite
             # interpolant of g bounds it to O((rho h)^4); only a minimum that
             # comes close to zero is resolved exactly on the slow path.
-            g0 = _row_dot(tab, rg, a0, a1, a2, a3, T_M, T_ext)
+            g0 = _row_dot(tab, _ROW_G + i, a0, a1, a2, a3, T_M, T_ext)
             if (
                 _hermite_min(g0, g1, d0 * h, d1 * h)
                 <= 0.01 * (abs(g0) + abs(g1)) + 0.05 * (abs(d0) + abs(d1)) * h
@@ -462,7 +472,7 @@ def _hermite_min(g0, g1, m0, m1):
     return best
 
 
-@kernel
+@kernel_inline
 def plant_advance(tab: np.ndarray, xs: np.ndarray, T_M: float, T_ext: float) -> int:
     """Advance the plant state ``xs`` in place by one sampling period ``dt``.
 

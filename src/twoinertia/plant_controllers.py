@@ -10,9 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numba
 import numpy as np
 
+from twoinertia._jit import kernel
 from twoinertia.params import check_finite
 from twoinertia.sensors import sense
 from twoinertia.simulate import input_array, log_and_advance
@@ -20,9 +20,8 @@ from twoinertia.simulate import input_array, log_and_advance
 __all__ = ["VelocityPI", "TorqueInput"]
 
 
-@numba.njit(cache=True)
-def _run_velocity_pi(tab, xs, sc, ss, K_p, K_i, dt, w_ref, T_Lm, d_L, log):
-    y = np.empty(4)
+@kernel
+def _run_velocity_pi(tab, xs, sc, ss, y, K_p, K_i, dt, w_ref, T_Lm, d_L, log):
     integ = 0.0
     events = 0
     for k in range(log.shape[1]):
@@ -37,7 +36,7 @@ def _run_velocity_pi(tab, xs, sc, ss, K_p, K_i, dt, w_ref, T_Lm, d_L, log):
     return 0, log.shape[1], events
 
 
-@numba.njit(cache=True)
+@kernel
 def _run_torque_input(tab, xs, T_M, T_Lm, d_L, log):
     events = 0
     for k in range(log.shape[1]):
@@ -76,7 +75,7 @@ class VelocityPI:
     def run_compiled(self, tab, xs, sc, ss, T_Lm, d_L, log, dt):
         w = input_array("omega_ref", self.omega_ref, log.shape[1], dt)
         return _run_velocity_pi(
-            tab, xs, sc, ss, float(self.K_p), float(self.K_i), dt, w, T_Lm, d_L, log
+            tab, xs, sc, ss, np.empty(4), float(self.K_p), float(self.K_i), dt, w, T_Lm, d_L, log
         )
 
 

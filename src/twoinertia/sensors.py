@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from twoinertia._jit import kernel
+from twoinertia._jit import kernel, kernel_inline
 from twoinertia.blocks import tf2_step
 from twoinertia.discretize import tustin
 from twoinertia.params import ParameterError, check_positive
@@ -97,7 +97,7 @@ class SensorConfig:
         return np.zeros(_N_STATE)
 
 
-@kernel
+@kernel_inline
 def sense(coef: np.ndarray, state: np.ndarray, xs: np.ndarray, y: np.ndarray) -> None:
     """Measure the plant state ``xs`` into ``y = [theta_M, theta_L, omega_M, omega_L]``.
 

@@ -15,10 +15,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
-import numba
 import numpy as np
 
-from twoinertia._jit import kernel
+from twoinertia._jit import kernel, kernel_inline
 from twoinertia.blocks import PID, pid_step
 from twoinertia.controller import OUT, ControllerDesign, controller_step
 from twoinertia.params import ParameterError, PlantParams, check_positive
@@ -166,7 +165,7 @@ def input_array(name: str, value: Any, n: int, dt: float) -> np.ndarray:
     return out
 
 
-@kernel
+@kernel_inline
 def log_and_advance(tab, xs, log, k, T_M, T_Lm, d_L):
     """Log row ``k`` (state at ``t_k`` and the inputs), then advance over one period.
 
@@ -329,12 +328,13 @@ _S_T_S_HAT, _S_D_L_HAT, _S_T_S_REF = OUT["T_s_hat"], OUT["d_L_hat"], OUT["T_s_re
 _S_W_REF, _S_DW_FF, _S_DW_FB = OUT["omega_M_ref"], OUT["dw_ff"], OUT["dw_fb"]
 
 
-@numba.njit(cache=True)
+@kernel
 def _run_closed_loop(
     tab,
     xs,
     sc,
     ss,
+    y,
     coef,
     cs,
     servo_coef,
@@ -348,7 +348,6 @@ def _run_closed_loop(
     log,
     extra,
 ):
-    y = np.empty(4)
     events = 0
     T_hold = 0.0
     for k in range(log.shape[1]):
@@ -464,6 +463,7 @@ def simulate(
         xs,
         sc,
         ss,
+        np.empty(4),
         design.coef,
         design.initial_state(),
         servo_coef,
