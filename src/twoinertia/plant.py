@@ -215,6 +215,14 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
     return tab
 
 
+@functools.lru_cache(maxsize=256)
+def _rest_state(params: PlantParams) -> np.ndarray:
+    """The state at rest in the middle of the dead zone (cached template, read-only)."""
+    xs = initial_state(params, (0.0, 0.0, 0.0, 0.0))
+    xs.flags.writeable = False
+    return xs
+
+
 def initial_state(
     params: PlantParams, x0: tuple[float, float, float, float] | None = None
 ) -> np.ndarray:
@@ -223,7 +231,7 @@ def initial_state(
     ``x0`` defaults to all zeros: at rest in the middle of the dead zone.
     """
     if x0 is None:
-        x0 = (0.0, 0.0, 0.0, 0.0)
+        return _rest_state(params).copy()
     x = np.asarray(x0, dtype=float)
     if x.shape != (4,) or not np.all(np.isfinite(x)):
         raise ParameterError(

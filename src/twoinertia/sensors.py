@@ -11,6 +11,7 @@ The simulation sections of the paper (IV) use ideal measurements, the default.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -79,7 +80,10 @@ class SensorConfig:
         return self.encoder_bits is None and self.velocity == "ideal"
 
     def coefficients(self, dt: float) -> np.ndarray:
-        """Coefficient array of the compiled `sense` kernel for period ``dt`` [s]."""
+        """Coefficient array of the compiled `sense` kernel for period ``dt`` [s] (read-only)."""
+        return _coefficients(self, float(dt))
+
+    def _coefficients(self, dt: float) -> np.ndarray:
         pd = np.zeros(5)
         if self.velocity == "pseudo":
             if self.velocity_cutoff_Hz >= 0.5 / dt:
@@ -89,12 +93,19 @@ class SensorConfig:
                 )
             tau_p = 1.0 / (2.0 * math.pi * self.velocity_cutoff_Hz)
             pd = tustin([1.0, 0.0], [tau_p, 1.0], dt)
-        return np.concatenate(([self.resolution, _VELOCITY_MODES[self.velocity], dt], pd))
+        coef = np.concatenate(([self.resolution, _VELOCITY_MODES[self.velocity], dt], pd))
+        coef.flags.writeable = False
+        return coef
 
     @staticmethod
     def initial_state() -> np.ndarray:
         """A fresh state for `sense` (initialised on the first sample)."""
         return np.zeros(_N_STATE)
+
+
+@functools.lru_cache(maxsize=64)
+def _coefficients(config: SensorConfig, dt: float) -> np.ndarray:
+    return config._coefficients(dt)
 
 
 @kernel_inline
