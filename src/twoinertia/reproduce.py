@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from twoinertia.analysis import resonances
-from twoinertia.design import MAX_MS, loop_report
+from twoinertia.design import DEFAULT_SENSORS, MAX_MS, loop_report
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.scenarios import CASES, CaseResult, base_design
 
@@ -456,16 +456,25 @@ def discrepancies(
         )
     if "fig10_disturbance_ltc" in metrics or "fig15_disturbance_ltc_bench" in metrics:
         d = base_design(params)
-        ms_50 = loop_report(d.replace(mode="ltc", f_ldob_Hz=50.0), params.replace(eps=0.0), True)
+        linear = params.replace(eps=0.0)
+        at_50 = d.replace(mode="ltc", f_ldob_Hz=50.0)
+        ideal_50 = loop_report(at_50, linear, True)
+        bench_50 = loop_report(at_50, linear, True, DEFAULT_SENSORS)
+        bench_txt = (
+            f"Ms {bench_50.sensitivity_peak:.1f}"
+            if bench_50.stable
+            else f"unstable (max |pole| {bench_50.max_pole_radius:.3f})"
+        )
         out.append(
             {
                 "topic": "LDOB cutoff (Section III-C; not stated)",
                 "paper": "not given",
                 "ours": f"f_ldob = {d.f_ldob_Hz:g} Hz",
                 "comment": f"with a 50 Hz LDOB (the RFOB's cutoff) the LTC loop with the "
-                f"one-sample delay has a sensitivity peak of {ms_50.sensitivity_peak:.1f}; "
+                f"one-sample delay has Ms {ideal_50.sensitivity_peak:.1f} with ideal velocities "
+                f"and is {bench_txt} with the bench's pseudo-differential velocities; "
                 f"design_controller lowers the LDOB to the highest cutoff meeting its rule "
-                f"Ms <= {MAX_MS:g} in LTC, used in both modes.",
+                f"Ms <= {MAX_MS:g} in LTC on the bench's loop, used in both modes.",
             }
         )
     for c in claims:
@@ -693,6 +702,10 @@ def reproduce(
             **design.to_dict(),
             "loop_jtc_delay": loop_report(design, linear, True).to_dict(),
             "loop_ltc_delay": loop_report(design.replace(mode="ltc"), linear, True).to_dict(),
+            "loop_jtc_bench": loop_report(design, linear, True, DEFAULT_SENSORS).to_dict(),
+            "loop_ltc_bench": loop_report(
+                design.replace(mode="ltc"), linear, True, DEFAULT_SENSORS
+            ).to_dict(),
         },
         "bench": BenchConfig().to_dict(),
         "cases": metrics,
