@@ -281,7 +281,8 @@ def _drop_unobserved_integrator(
     i = int(np.argmin(np.abs(w - 1.0)))
     v = np.real(V[:, i])
     v /= np.linalg.norm(v)
-    if abs(w[i] - 1.0) > 1e-6 or np.linalg.norm(C @ v) > 1e-8 * max(1.0, np.linalg.norm(C)):
+    c_norm = max(1.0, float(np.linalg.norm(C)))
+    if abs(w[i] - 1.0) > 1e-6 or float(np.linalg.norm(C @ v)) > 1e-8 * c_norm:
         return A, B, C  # nothing to drop (an observed integrator stays)
     T = np.linalg.qr(np.column_stack([v, np.eye(len(v))]))[0]
     T[:, 0] = v

@@ -305,8 +305,8 @@ def backlash_experiment(
     n = n_steps(duration, dt)
     rng = np.random.default_rng(seed)
     t0 = 0.1 * reversal_period_s * float(rng.uniform())
-    t = np.arange(n) * dt
-    w_ref = triangle_velocity(t + t0, speed_rad_s, reversal_period_s)
+    t = np.arange(n, dtype=float) * dt
+    w_ref = triangle_velocity(np.asarray(t + t0, dtype=np.float64), speed_rad_s, reversal_period_s)
     w_c = 2.0 * math.pi * loop_Hz
     K_p = params.J_M * w_c
     ctrl = VelocityPI(K_p=K_p, K_i=K_p * w_c / 4.0, omega_ref=w_ref)

@@ -336,7 +336,7 @@ def two_inertia_response(
         zm = J_M * s**2 + D_M * s + K
         zl = J_L * s**2 + D_L * s + K
         delta = zm * zl - K**2
-        H_M, H_L = zl / delta, K / delta
+        H_M, H_L = np.asarray(zl / delta, dtype=complex), np.asarray(K / delta, dtype=complex)
     else:
         A, B = _state_space(J_M, J_L, K, D_M, D_L)
         M = np.zeros((5, 5))
@@ -605,10 +605,12 @@ def fit_two_inertia(
             # The cost is multimodal in T_d (phase wraps): start each guess from
             # the best delay on a grid of 0..MAX_DELAY_SAMPLES samples.
             grid = frf.dt * np.linspace(0.0, MAX_DELAY_SAMPLES, 4 * MAX_DELAY_SAMPLES + 1)[1:]
+
+            def _cost(T: float, p: np.ndarray) -> float:
+                return float(np.sum(resid(np.log(np.append(p, T))) ** 2))
+
             starts = [
-                np.append(
-                    p, min(grid, key=lambda T, p=p: np.sum(resid(np.log(np.append(p, T))) ** 2))
-                )
+                np.append(p, min(grid, key=lambda T, p=p: _cost(T, p)))  # type: ignore[misc]
                 for p in starts
             ]
         else:
