@@ -71,3 +71,9 @@ def test_unstable_design_is_an_error_or_a_loud_warning():
         check_design(bad)
     with pytest.warns(RuntimeWarning, match="unstable"):
         check_design(bad, force=True)
+
+
+def test_a_plant_too_stiff_for_the_sampling_rate_is_rejected_with_the_reason():
+    stiff = PlantParams(K=3000.0)  # resonance 380 Hz at 2 kHz sampling
+    with pytest.raises(DesignError, match="resonance, 380 Hz"):
+        design_controller(stiff)

@@ -31,6 +31,10 @@ quantization, amplified by ``C_P``, small in the motor torque. With Table I
 the loop is conditionally stable (the joint-torque PI and the DOB integrate),
 so classical crossover margins are reported but the criterion is ``Ms``; its
 peak sits near the torque-loop crossover (about 16 Hz), not the velocity loop.
+The torsional-velocity loop needs the resonance well below the sampling
+rate: at 2 kHz with the one-sample delay, Table I (69 Hz) designs with
+Ms = 2.4, while K = 3000 N m/rad (380 Hz) gives Ms >= 15 for every gain on
+the grid and is rejected with that explanation.
 RFOB 50 Hz (paper), torque PI double pole at most 20 Hz (below the 48.9 Hz
 antiresonance of Table I and the RFOB cutoff), velocity FF filter
 Q_FF at 500 Hz, FF pseudo-differential at 100 Hz (the paper lowers it to 10 Hz
@@ -433,10 +437,18 @@ def design_controller(
             fitted = _fit_ldob(cand, params, delay, sensors)
             if fitted is not None:  # else: too little margin left for LTC, go slower
                 return fitted
+    f_res = math.sqrt(params.K * (1.0 / params.J_M + 1.0 / params.J_L)) / (2.0 * math.pi)
+    hint = (
+        f" (the resonance, {f_res:.0f} Hz, is above a tenth of the sampling rate "
+        f"{1.0 / dt:.0f} Hz: with the computation delay the torsional-velocity loop loses its "
+        "phase there; sample faster)"
+        if f_res > 0.1 / dt
+        else ""
+    )
     raise DesignError(
         f"no velocity bandwidth in 10-200 Hz with a torque pole in {list(torque_grid)} Hz gives "
-        f"a stable loop with Ms <= {MAX_MS} in both joint-torque and load-side torque control; "
-        "lower f_torque_Hz, set f_ldob_Hz, or check the plant parameters"
+        f"a stable loop with Ms <= {MAX_MS} in both joint-torque and load-side torque control"
+        f"{hint}; lower f_torque_Hz, set f_ldob_Hz, or check the plant parameters"
     )
 
 
