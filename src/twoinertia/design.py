@@ -33,7 +33,7 @@ so classical crossover margins are reported but the criterion is ``Ms``; its
 peak sits near the torque-loop crossover (about 16 Hz), not the velocity loop.
 The torsional-velocity loop needs the resonance well below the sampling
 rate: at 2 kHz with the one-sample delay, Table I (69 Hz) designs with
-Ms = 2.4, while K = 3000 N m/rad (380 Hz) gives Ms >= 15 for every gain on
+Ms = 2.4, while K = 3000 N m/rad (380 Hz) gives Ms >= 14 for every gain on
 the grid and is rejected with that explanation.
 RFOB 50 Hz (paper), torque PI double pole at most 20 Hz (below the 48.9 Hz
 antiresonance of Table I and the RFOB cutoff), velocity FF filter
