@@ -295,13 +295,8 @@ def _in_ci() -> bool:
     return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
 
 
-def test_page_renders_in_headless_chromium(page: Path, tmp_path: Path) -> None:
-    browser = _chromium()
-    if browser is None:
-        if _in_ci():
-            pytest.fail("chromium not found, but CI is set: CI must install chromium")
-        pytest.skip("chromium not installed (set CI=true to make this a failure)")
-
+def dump_dom_with_image_check(browser: str, page: Path, tmp_path: Path) -> str:
+    """The DOM of ``page`` after load, with ``data-images-ok="loaded/total"`` on the body."""
     probe = tmp_path / "probe.html"
     probe.write_text(
         page.read_text(encoding="utf-8").replace("</body>", IMAGE_CHECK_SCRIPT + "</body>"),
@@ -311,7 +306,7 @@ def test_page_renders_in_headless_chromium(page: Path, tmp_path: Path) -> None:
         [
             browser,
             *CHROMIUM_FLAGS,
-            f"--user-data-dir={tmp_path / 'profile1'}",
+            f"--user-data-dir={tmp_path / 'profile-dom'}",
             "--virtual-time-budget=5000",
             "--dump-dom",
             probe.as_uri(),
@@ -322,8 +317,19 @@ def test_page_renders_in_headless_chromium(page: Path, tmp_path: Path) -> None:
         check=False,
     )
     assert dom.returncode == 0, dom.stderr[-2000:]
-    assert 'data-images-ok="2/2"' in dom.stdout
-    assert "Where the paper does not add up" in dom.stdout
+    return dom.stdout
+
+
+def test_page_renders_in_headless_chromium(page: Path, tmp_path: Path) -> None:
+    browser = _chromium()
+    if browser is None:
+        if _in_ci():
+            pytest.fail("chromium not found, but CI is set: CI must install chromium")
+        pytest.skip("chromium not installed (set CI=true to make this a failure)")
+
+    dom = dump_dom_with_image_check(browser, page, tmp_path)
+    assert 'data-images-ok="2/2"' in dom
+    assert "Where the paper does not add up" in dom
 
     shot = tmp_path / "shot.png"
     res = subprocess.run(

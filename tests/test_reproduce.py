@@ -98,15 +98,8 @@ def test_subset_skips_figures_and_claims_it_cannot_support(tmp_path: Path) -> No
 
 def test_report_page_renders_every_figure_in_headless_chromium(run, tmp_path: Path) -> None:
     import re
-    import subprocess
 
-    from test_report import (
-        CHROMIUM_FLAGS,
-        CHROMIUM_TIMEOUT_S,
-        IMAGE_CHECK_SCRIPT,
-        _chromium,
-        _in_ci,
-    )
+    from test_report import _chromium, _in_ci, dump_dom_with_image_check
 
     browser = _chromium()
     if browser is None:
@@ -114,25 +107,9 @@ def test_report_page_renders_every_figure_in_headless_chromium(run, tmp_path: Pa
             pytest.fail("chromium not found, but CI is set: CI must install chromium")
         pytest.skip("chromium not installed (set CI=true to make this a failure)")
     out, _, _ = run
-    page = (out / "index.html").read_text(encoding="utf-8")
-    n_img = page.count("<img ")
+    page = out / "index.html"
+    n_img = page.read_text(encoding="utf-8").count("<img ")
     assert n_img == len(list(out.glob("*.png")))  # one embedded image per figure file
-    probe = tmp_path / "probe.html"
-    probe.write_text(page.replace("</body>", IMAGE_CHECK_SCRIPT + "</body>"), encoding="utf-8")
-    dom = subprocess.run(
-        [
-            browser,
-            *CHROMIUM_FLAGS,
-            f"--user-data-dir={tmp_path / 'profile'}",
-            "--virtual-time-budget=5000",
-            "--dump-dom",
-            probe.as_uri(),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=CHROMIUM_TIMEOUT_S,
-        check=False,
-    )
-    assert dom.returncode == 0, dom.stderr[-2000:]
-    assert re.search(rf'data-images-ok="{n_img}/{n_img}"', dom.stdout), "a figure did not render"
-    assert "Where the paper does not add up" in dom.stdout
+    dom = dump_dom_with_image_check(browser, page, tmp_path)
+    assert re.search(rf'data-images-ok="{n_img}/{n_img}"', dom), "a figure did not render"
+    assert "Where the paper does not add up" in dom

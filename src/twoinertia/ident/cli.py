@@ -54,7 +54,6 @@ def _fmt(v: float | None) -> str:
 @_user_errors
 def _cmd_identify_frf(args: argparse.Namespace) -> int:
     from twoinertia.ident.frf import estimate_frf, fit_two_inertia
-    from twoinertia.ident.logs import Log
 
     log = _read(args)
     notes: list[str] = []
@@ -70,14 +69,7 @@ def _cmd_identify_frf(args: argparse.Namespace) -> int:
         extra = log.n % period
         if extra:
             notes.append(f"dropped the last {extra} samples to keep whole periods")
-            n = log.n - extra
-            log = Log(
-                t=log.t[:n],
-                tau_M=log.tau_M[:n],
-                theta_M=log.theta_M[:n],
-                theta_L=log.theta_L[:n],
-                source=log.source,
-            )
+            log = log.head(log.n - extra)
         frf = estimate_frf(log, period=period)
     else:
         frf = estimate_frf(log)

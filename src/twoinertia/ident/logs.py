@@ -22,6 +22,7 @@ import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -138,6 +139,15 @@ class Log:
             object.__setattr__(self, name, a)
             cols[name] = a
         object.__setattr__(self, "dt", _validate(self.source, cols, "t"))
+
+    @classmethod
+    def from_columns(cls, columns: Mapping[str, Any], source: str = "log") -> Log:
+        """A log from a mapping with ``t, tau_M, theta_M, theta_L`` (other keys ignored)."""
+        return cls(**{name: columns[name] for name in _STANDARD}, source=source)
+
+    def head(self, n: int) -> Log:
+        """The first ``n`` samples."""
+        return Log.from_columns({name: getattr(self, name)[:n] for name in _STANDARD}, self.source)
 
     @property
     def n(self) -> int:

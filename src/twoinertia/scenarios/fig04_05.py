@@ -51,13 +51,7 @@ def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
         preload_Nm=s["preload_Nm"],
         seed=s["seed"],
     )
-    log = Log(
-        t=run["t"],
-        tau_M=run["tau_M"],
-        theta_M=run["theta_M"],
-        theta_L=run["theta_L"],
-        source="fig04_frf bench run",
-    )
+    log = Log.from_columns(run, source="fig04_frf bench run")
     est = estimate_frf(log, period=int(round(s["period_s"] / _DT)))
     fit = fit_two_inertia(est)
     f = est.f

@@ -43,13 +43,7 @@ def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
         encoder_bits=BenchConfig().encoder_bits,
         seed=s["seed"],
     )
-    log = Log(
-        t=run["t"],
-        tau_M=run["tau_M"],
-        theta_M=run["theta_M"],
-        theta_L=run["theta_L"],
-        source="fig06 bench run",
-    )
+    log = Log.from_columns(run, source="fig06 bench run")
     res = identify_backlash(log, method="angles")
     res_int = identify_backlash(log, method="integral")
     metrics = {
