@@ -53,7 +53,8 @@ import numpy as np
 
 from twoinertia.controller import N_DYN, STATE_SIZE, ControllerDesign, controller_step
 from twoinertia.discretize import to_control
-from twoinertia.params import ParameterError, PlantParams
+from twoinertia.errors import DesignError
+from twoinertia.params import PlantParams
 from twoinertia.sensors import SensorConfig
 
 __all__ = [
@@ -70,10 +71,6 @@ __all__ = [
 
 DEFAULT_SENSORS = SensorConfig(velocity="pseudo", velocity_cutoff_Hz=500.0)
 MAX_MS = 3.0  # sensitivity peak: guarantees GM >= 3.5 dB and PM >= 19 deg (disk)
-
-
-class DesignError(ParameterError):
-    """The designed loop is unstable or has too little margin."""
 
 
 def controller_ss(design: ControllerDesign) -> control.StateSpace:

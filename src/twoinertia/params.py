@@ -17,6 +17,8 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from twoinertia.errors import ParameterError
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
@@ -31,10 +33,6 @@ __all__ = [
     "load_params",
     "save_params",
 ]
-
-
-class ParameterError(ValueError):
-    """A parameter is out of range, has the wrong type, or a file is malformed."""
 
 
 def _as_float(name: str, value: Any) -> float:

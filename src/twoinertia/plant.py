@@ -48,6 +48,7 @@ import math
 import numpy as np
 import scipy.linalg
 
+from twoinertia import model
 from twoinertia._jit import kernel, kernel_inline
 from twoinertia.params import ParameterError, PlantParams, check_positive
 
@@ -99,7 +100,7 @@ STATE_SIZE = _W_DG + _NT
 
 
 def mode_matrices(params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
-    """Continuous affine dynamics of each contact mode.
+    """Continuous affine dynamics of each contact mode (from `twoinertia.model`).
 
     Returns
     -------
@@ -107,27 +108,16 @@ def mode_matrices(params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
         ``A[m]`` for modes FREE, POS, NEG acting on ``x``.
     B : ndarray, shape (3, 4, 3)
         ``B[m]`` acting on ``[T_M, T_ext, 1]`` (the last column is the
-        contact offset ``-+K eps``).
+        contact offset: ``T_s = K (dtheta -+ eps) + c domega``).
     """
-    p = params
-    A = np.zeros((3, 4, 4))
+    A_free, B_in = model.matrices(params, contact=False)
+    A_contact, _ = model.matrices(params, contact=True)
+    _, effect = model.shaft_torque(params)
+    A = np.stack([A_free, A_contact, A_contact])
     B = np.zeros((3, 4, 3))
-    for m in (FREE, POS, NEG):
-        A[m, 0, 2] = 1.0
-        A[m, 1, 3] = 1.0
-        A[m, 2, 2] = -p.D_M / p.J_M
-        A[m, 3, 3] = -p.D_L / p.J_L
-        B[m, 2, 0] = 1.0 / p.J_M
-        B[m, 3, 1] = 1.0 / p.J_L
-        if m == FREE:
-            continue
-        # T_s = K (dth -+ eps) + c ddth, as a row on [x, 1]
-        ts = np.array([p.K, -p.K, p.c_contact, -p.c_contact])
-        offset = -p.K * p.eps if m == POS else p.K * p.eps
-        A[m, 2, :] -= ts / p.J_M
-        A[m, 3, :] += ts / p.J_L
-        B[m, 2, 2] = -offset / p.J_M
-        B[m, 3, 2] = offset / p.J_L
+    B[:, :, :2] = B_in
+    B[POS, :, 2] = -params.K * params.eps * effect
+    B[NEG, :, 2] = params.K * params.eps * effect
     return A, B
 
 

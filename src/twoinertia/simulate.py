@@ -20,7 +20,8 @@ import numpy as np
 from twoinertia._jit import kernel, kernel_inline
 from twoinertia.blocks import PID, pid_step
 from twoinertia.controller import OUT, ControllerDesign, controller_step
-from twoinertia.params import ParameterError, PlantParams, check_positive
+from twoinertia.errors import ParameterError, SimulationError
+from twoinertia.params import PlantParams, check_positive
 from twoinertia.plant import initial_state, joint_torque, plant_advance, plant_table
 from twoinertia.sensors import SensorConfig, sense
 
@@ -40,10 +41,6 @@ __all__ = [
 _COLS = ("theta_M", "theta_L", "omega_M", "omega_L", "T_s", "T_M", "T_Lm", "d_L")
 N_LOG = len(_COLS)
 OK, BAD_INPUT, ZENO, BAD_STATE = 0, 1, 2, 3
-
-
-class SimulationError(RuntimeError):
-    """A run could not continue (non-finite controller output, diverging state, chatter)."""
 
 
 class Measurement(NamedTuple):

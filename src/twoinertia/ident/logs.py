@@ -27,6 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from twoinertia.errors import LogError
+
 __all__ = ["Log", "LogError", "read_log", "require_duration", "write_log_csv"]
 
 # Relative tolerance on the sample step: a step differing from the median step
@@ -35,10 +37,6 @@ __all__ = ["Log", "LogError", "read_log", "require_duration", "write_log_csv"]
 DT_REL_TOL = 1e-3
 
 _STANDARD = ("t", "tau_M", "theta_M", "theta_L")
-
-
-class LogError(ValueError):
-    """A log file cannot be used: unreadable, malformed, or unfit for the analysis."""
 
 
 def _default_where(i: int) -> str:
