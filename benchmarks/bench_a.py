@@ -182,7 +182,7 @@ def _trace_T_s(trace: Any) -> np.ndarray:
 def run_twoinertia_compiled(params: PlantParams = PARAMS) -> np.ndarray:
     """`twoinertia.simulate_plant` with the compiled built-in `VelocityPI`; returns T_s."""
     from twoinertia import simulate_plant
-    from twoinertia.plant_controllers import VelocityPI
+    from twoinertia.engine import VelocityPI
 
     controller = VelocityPI(K_p=K_P, K_i=K_I, omega_ref=omega_ref_samples())
     return _trace_T_s(simulate_plant(params, controller, duration=DURATION, dt=DT))
@@ -202,7 +202,7 @@ def _import_error(name: str) -> str | None:
         from twoinertia import simulate_plant  # noqa: F401
 
         if name == "twoinertia_compiled":
-            from twoinertia.plant_controllers import VelocityPI  # noqa: F401
+            from twoinertia.engine import VelocityPI  # noqa: F401
     except Exception as exc:  # ImportError, or an error raised while importing
         return f"{type(exc).__name__}: {exc}"
     return None

@@ -24,8 +24,8 @@ import numpy as np
 
 from twoinertia import PlantParams
 from twoinertia.design import design_controller
+from twoinertia.engine import LoadServo, simulate, simulate_plant
 from twoinertia.realtime import RealTimeController
-from twoinertia.simulate import LoadServo, simulate, simulate_plant
 
 
 def _median_time(fn, runs: int) -> float:

@@ -11,8 +11,8 @@ import pytest
 from twoinertia.bench import BenchConfig, quantize_angle, run_bench
 from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign
+from twoinertia.engine import LoadServo, simulate
 from twoinertia.params import ParameterError, PlantParams
-from twoinertia.simulate import LoadServo, simulate
 
 P = PlantParams()
 # A hand-set design (no design search: fast, and independent of twoinertia.design).

@@ -6,12 +6,14 @@ import numpy as np
 import pytest
 
 from twoinertia import PlantParams, SensorConfig
+from twoinertia.analysis import loop_report
 from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign
-from twoinertia.design import MAX_MS, DesignError, design_controller, loop_report
+from twoinertia.design import MAX_MS, design_controller
+from twoinertia.engine import LoadServo, simulate
+from twoinertia.errors import DesignError
 from twoinertia.params import ParameterError
 from twoinertia.realtime import RealTimeController
-from twoinertia.simulate import LoadServo, simulate
 
 DT = 5e-4
 P0 = PlantParams()

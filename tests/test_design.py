@@ -5,16 +5,10 @@ import numpy as np
 import pytest
 
 from twoinertia import PlantParams
+from twoinertia.analysis import controller_ss, export_control, loop_report
 from twoinertia.controller import ControllerDesign, controller_step
-from twoinertia.design import (
-    MAX_MS,
-    DesignError,
-    check_design,
-    controller_ss,
-    design_controller,
-    export_control,
-    loop_report,
-)
+from twoinertia.design import MAX_MS, check_design, design_controller
+from twoinertia.errors import DesignError
 
 P = PlantParams()
 LIN_TOL = 1e-12

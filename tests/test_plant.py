@@ -20,6 +20,7 @@ from scipy.optimize import brentq
 from scipy.signal import cont2discrete
 
 from twoinertia.compensation import dead_zone
+from twoinertia.engine import TorqueInput, Trace, VelocityPI, simulate_plant
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.plant import (
     LOC_FREE_IN,
@@ -30,10 +31,8 @@ from twoinertia.plant import (
     plant_advance,
     plant_table,
 )
-from twoinertia.plant_controllers import TorqueInput, VelocityPI
 from twoinertia.reference import simulate_plant_reference
 from twoinertia.sensors import quantize
-from twoinertia.simulate import Trace, simulate_plant
 
 DT = 5e-4
 # BENCH-A.md: Table I plant, eps = 6 mrad, PI on omega_M, 2 s at 2 kHz.

@@ -7,9 +7,9 @@ modules named after them) the controller of Fig. 7, identification and the
 reproduction of the paper's figures.
 """
 
+from twoinertia.engine import Measurement, SimulationError, Trace, simulate_plant
 from twoinertia.params import ParameterError, PlantParams, load_params, save_params
 from twoinertia.sensors import SensorConfig
-from twoinertia.simulate import Measurement, SimulationError, Trace, simulate_plant
 
 __all__ = [
     "Measurement",

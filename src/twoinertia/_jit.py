@@ -31,7 +31,7 @@ def kernel(fn: F) -> F:
 def kernel_inline(fn: F) -> F:
     """`kernel`, inlined by numba into its callers (for the per-sample step of the loops).
 
-    Measured on BENCH-A: calling `twoinertia.simulate.log_and_advance` as a
+    Measured on BENCH-A: calling `twoinertia.engine.log_and_advance` as a
     function costs 5 ns a sample; inlined into an allocation-free loop it does not.
     Only for kernels whose callers are themselves `kernel`s: inlined into a loop
     that uses the reference-counting runtime, array views become refcounted.

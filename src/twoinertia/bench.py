@@ -14,7 +14,7 @@ bandwidth torque sensor" and "to avoid exceeding maximum motor torque"):
   bandwidth and half the Nyquist frequency. One encoder count per sample
   (6 urad / 0.5 ms = 0.012 rad/s) is the velocity resolution.
 * **Computation delay** -- one sample: the motor torque computed at ``t_k`` is
-  applied from ``t_{k+1}`` (`twoinertia.simulate.simulate` ``delay=True``).
+  applied from ``t_{k+1}`` (`twoinertia.engine.simulate` ``delay=True``).
   `twoinertia.design.design_controller` is told about it (``delay=True``).
 * **Torque sensor** -- the "measured" shaft torque is the true ``T_s`` passed
   through a first-order low-pass of ``torque_sensor_cutoff_Hz = 500 Hz``
@@ -36,7 +36,7 @@ bandwidth torque sensor" and "to avoid exceeding maximum motor torque"):
   the controller's command (its own anti-windup acts); the effective limit is
   ``min(design.T_max, T_max)``.
 * **Load-side servo** -- the load motor holds the load with the PID position
-  loop `twoinertia.simulate.LoadServo` (its defaults, a 10 Hz loop), as in all
+  loop `twoinertia.engine.LoadServo` (its defaults, a 10 Hz loop), as in all
   the paper's results.
 
 Noise is drawn from ``numpy.random.default_rng`` streams spawned from the
@@ -54,9 +54,9 @@ import numpy as np
 
 from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign
+from twoinertia.engine import LoadServo, Trace, n_steps, simulate
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
 from twoinertia.sensors import SensorConfig
-from twoinertia.simulate import LoadServo, Trace, n_steps, simulate
 
 __all__ = ["BenchConfig", "run_bench", "quantize_angle"]
 
@@ -177,7 +177,7 @@ def run_bench(
     Returns
     -------
     Trace
-        As `twoinertia.simulate.simulate`, with ``extra['T_s_measured']`` [N m]
+        As `twoinertia.engine.simulate`, with ``extra['T_s_measured']`` [N m]
         (torque-sensor reading at ``t_k``) added.
     """
     config = BenchConfig() if config is None else config

@@ -13,9 +13,9 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from twoinertia.ident.logs import LogError
+from twoinertia.engine import SimulationError
+from twoinertia.errors import LogError
 from twoinertia.params import ParameterError, PlantParams, load_params
-from twoinertia.simulate import SimulationError
 
 __all__ = ["main"]
 
@@ -58,7 +58,7 @@ def print_json(obj: Any) -> None:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
-    from twoinertia.analysis import summary
+    from twoinertia.model import summary
 
     params = _params(args.params)
     s = summary(params)
@@ -78,8 +78,9 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
+    from twoinertia.analysis import loop_report
     from twoinertia.compensation import PAPER_SIGMOID, SigmoidModel
-    from twoinertia.design import design_controller, loop_report
+    from twoinertia.design import design_controller
     from twoinertia.sensors import SensorConfig
 
     params = _params(args.params)

@@ -1,7 +1,7 @@
 """Slow, high-accuracy reference simulator of the sampled-data two-inertia loop.
 
 This module exists to validate the compiled simulator; it deliberately shares
-no code with `twoinertia.plant` or `twoinertia.simulate` (only the parameter
+no code with `twoinertia.plant` or `twoinertia.engine` (only the parameter
 dataclass). Between samples the plant is integrated with
 `scipy.integrate.solve_ivp` to tight tolerances, and every switch of the
 backlash law is located as a terminal event and the integration restarted

@@ -27,8 +27,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from twoinertia.analysis import resonances
-from twoinertia.design import DEFAULT_SENSORS, MAX_MS, loop_report
+from twoinertia.analysis import loop_report
+from twoinertia.design import DEFAULT_SENSORS, MAX_MS
+from twoinertia.model import resonances
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.scenarios import CASES, CaseResult, base_design
 

@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from twoinertia.analysis import loop_report
 from twoinertia.compensation import tune_K_sig
 from twoinertia.design import _LDOB_GRID_HZ as LDOB_GRID_HZ
-from twoinertia.design import DEFAULT_SENSORS, MAX_MS, loop_report
+from twoinertia.design import DEFAULT_SENSORS, MAX_MS
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.scenarios import CASES, CaseResult, base_design, get_case
 from twoinertia.scenarios.base import STUCK_BAND_NM

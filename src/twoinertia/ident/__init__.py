@@ -5,9 +5,11 @@
 `identify_backlash` gives the dead-zone half-width ``eps`` (eq. (1), Fig. 6).
 """
 
+from twoinertia.errors import LogError
 from twoinertia.ident.backlash import BacklashResult, identify_backlash
-from twoinertia.ident.frf import FRF, FitResult, estimate_frf, fit_two_inertia, two_inertia_response
-from twoinertia.ident.logs import Log, LogError, read_log, require_duration, write_log_csv
+from twoinertia.ident.fit import FitResult, fit_two_inertia, two_inertia_response
+from twoinertia.ident.frf import FRF, estimate_frf
+from twoinertia.ident.logs import Log, read_log, require_duration, write_log_csv
 
 __all__ = [
     "FRF",

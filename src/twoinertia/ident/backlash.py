@@ -51,7 +51,8 @@ import scipy.integrate
 import scipy.signal
 from numpy.typing import NDArray
 
-from twoinertia.ident.logs import Log, LogError, require_duration
+from twoinertia.errors import LogError
+from twoinertia.ident.logs import Log, require_duration
 
 __all__ = ["BacklashResult", "identify_backlash"]
 

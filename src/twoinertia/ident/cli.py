@@ -25,8 +25,8 @@ def _user_errors(func: Callable[[argparse.Namespace], int]) -> Callable[[argpars
 
     @functools.wraps(func)
     def wrapper(args: argparse.Namespace) -> int:
-        from twoinertia.ident.logs import LogError
-        from twoinertia.simulate import SimulationError
+        from twoinertia.engine import SimulationError
+        from twoinertia.errors import LogError
 
         try:
             return func(args)
@@ -53,7 +53,8 @@ def _fmt(v: float | None) -> str:
 
 @_user_errors
 def _cmd_identify_frf(args: argparse.Namespace) -> int:
-    from twoinertia.ident.frf import estimate_frf, fit_two_inertia
+    from twoinertia.ident.fit import fit_two_inertia
+    from twoinertia.ident.frf import estimate_frf
 
     log = _read(args)
     notes: list[str] = []

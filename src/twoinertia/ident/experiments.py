@@ -15,7 +15,7 @@ Two generators produce logs like the bench's, from the exact plant of
     two-inertia model. The run is rejected if contact is ever lost.
 
 `backlash_experiment` (Fig. 6)
-    Drive-side velocity PI (`twoinertia.plant_controllers.VelocityPI`) with a
+    Drive-side velocity PI (`twoinertia.engine.VelocityPI`) with a
     triangular velocity reference, the load free (``T_Lm = 0``). At each
     reversal the motor decelerates faster than the load's own viscous friction
     can stop it, so the load separates (``T_s = 0``), travels across the gap
@@ -39,10 +39,9 @@ import numpy as np
 import scipy.signal
 from numpy.typing import NDArray
 
+from twoinertia.engine import Measurement, VelocityPI, n_steps, simulate_plant
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
-from twoinertia.plant_controllers import VelocityPI
 from twoinertia.sensors import SensorConfig
-from twoinertia.simulate import Measurement, n_steps, simulate_plant
 
 __all__ = ["backlash_experiment", "excitation_signal", "frf_experiment"]
 

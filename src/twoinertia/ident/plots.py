@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from twoinertia.ident.backlash import BacklashResult
-from twoinertia.ident.frf import FRF, FitResult
+from twoinertia.ident.fit import FitResult
+from twoinertia.ident.frf import FRF
 from twoinertia.ident.logs import Log
 
 __all__ = ["plot_backlash", "plot_frf"]

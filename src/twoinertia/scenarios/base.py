@@ -67,8 +67,8 @@ from twoinertia import metrics as tm
 from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign
 from twoinertia.design import design_controller
+from twoinertia.engine import Trace
 from twoinertia.params import ParameterError, PlantParams
-from twoinertia.simulate import Trace
 
 __all__ = [
     "Case",
@@ -366,7 +366,7 @@ def run_ideal(
     d_L: np.ndarray | None = None,
 ) -> Trace:
     """Section IV run: ideal measurements, no delay, load servo per ``s['servo']``."""
-    from twoinertia.simulate import LoadServo, simulate
+    from twoinertia.engine import LoadServo, simulate
 
     return simulate(
         plant_with_eps(params, s["eps_mrad"]),

@@ -1,6 +1,6 @@
 """Figs. 4-5: frequency responses from the motor torque to the motor and load angles.
 
-The analytic FRFs of Table I (`twoinertia.analysis.frf`) against the
+The analytic FRFs of Table I (`twoinertia.model.frf`) against the
 estimates "measured" on the simulated bench and the two-inertia model fitted
 to them (`twoinertia.ident.fit_two_inertia`), as in Section II-B.
 
@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from twoinertia.analysis import frf, resonances
 from twoinertia.bench import BenchConfig
 from twoinertia.ident import Log, estimate_frf, fit_two_inertia, two_inertia_response
 from twoinertia.ident.experiments import frf_experiment
+from twoinertia.model import frf, resonances
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import Case, CaseResult
 

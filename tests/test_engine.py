@@ -1,4 +1,4 @@
-"""Tests of `twoinertia.simulate.simulate_plant`: controller paths, inputs, errors, sensors."""
+"""Tests of `twoinertia.engine.simulate_plant`: controller paths, inputs, errors, sensors."""
 
 from __future__ import annotations
 
@@ -7,10 +7,16 @@ import math
 import numpy as np
 import pytest
 
+from twoinertia.engine import (
+    Measurement,
+    SimulationError,
+    TorqueInput,
+    Trace,
+    VelocityPI,
+    simulate_plant,
+)
 from twoinertia.params import ParameterError, PlantParams
-from twoinertia.plant_controllers import TorqueInput, VelocityPI
 from twoinertia.sensors import SensorConfig, quantize
-from twoinertia.simulate import Measurement, SimulationError, Trace, simulate_plant
 
 DT = 5e-4
 P = PlantParams()

@@ -18,8 +18,21 @@ import pytest
 import scipy.signal
 
 from twoinertia.ident import FRF, Log, LogError, estimate_frf, fit_two_inertia, two_inertia_response
-from twoinertia.ident.frf import _state_space
 from twoinertia.params import PlantParams
+
+
+def _state_space(J_M: float, J_L: float, K: float, D_M: float, D_L: float):
+    """Fig. 3 in contact, states [theta_M, omega_M, theta_L, omega_L] (written here)."""
+    A = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0],
+            [-K / J_M, -D_M / J_M, K / J_M, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [K / J_L, 0.0, -K / J_L, -D_L / J_L],
+        ]
+    )
+    return A, np.array([0.0, 1.0 / J_M, 0.0, 0.0])
+
 
 TRUE = {"J_M": 2e-3, "J_L": 0.8e-3, "K": 150.0, "D_M": 5e-3, "D_L": 2e-2}
 DT = 5e-4  # s, 2 kHz

@@ -2,7 +2,7 @@
 
 `simulate_plant` drives the exact plant of `twoinertia.plant` with either a
 plain Python callable ``controller(k, t, y) -> T_M`` or a compiled built-in
-controller (`twoinertia.plant_controllers`). Both paths log and advance the
+controller (`VelocityPI`, `TorqueInput`). Both paths log and advance the
 plant with the same compiled kernel, `log_and_advance`, so they produce the
 same trace for the same control law. The timing convention is the one
 documented in `twoinertia.plant`.
@@ -21,7 +21,7 @@ from twoinertia._jit import kernel, kernel_inline
 from twoinertia.blocks import PID, pid_step
 from twoinertia.controller import OUT, ControllerDesign, controller_step
 from twoinertia.errors import ParameterError, SimulationError
-from twoinertia.params import PlantParams, check_positive
+from twoinertia.params import PlantParams, check_finite, check_positive
 from twoinertia.plant import initial_state, joint_torque, plant_advance, plant_table
 from twoinertia.sensors import SensorConfig, sense
 
@@ -35,6 +35,8 @@ __all__ = [
     "n_steps",
     "LoadServo",
     "simulate",
+    "VelocityPI",
+    "TorqueInput",
 ]
 
 # Columns of the compiled log.
@@ -262,7 +264,7 @@ def simulate_plant(
         The plant.
     controller : callable or compiled controller
         ``controller(k, t, y) -> T_M`` [N m] with ``y`` a `Measurement`, or a
-        built-in from `twoinertia.plant_controllers` (runs fully compiled).
+        built-in (`VelocityPI`, `TorqueInput`; runs fully compiled).
     duration : float
         Run length [s]; a whole number of periods.
     dt : float
@@ -476,3 +478,76 @@ def simulate(
     )
     raise_for_status(status, k, dt, "the closed loop")
     return Trace.from_log(log, dt, events, {name: extra[i] for i, name in enumerate(EXTRA)})
+
+
+# --------------------------------------------------------------------------- built-in controllers
+
+
+@kernel
+def _run_velocity_pi(tab, xs, sc, ss, y, K_p, K_i, dt, w_ref, T_Lm, d_L, log):
+    integ = 0.0
+    events = 0
+    for k in range(log.shape[1]):
+        sense(sc, ss, xs, y)
+        e = w_ref[k] - y[2]
+        T_M = K_p * e + K_i * integ
+        integ += dt * e
+        r = log_and_advance(tab, xs, log, k, T_M, T_Lm[k], d_L[k])
+        if r < 0:
+            return -r, k, events
+        events += r
+    return 0, log.shape[1], events
+
+
+@kernel
+def _run_torque_input(tab, xs, T_M, T_Lm, d_L, log):
+    events = 0
+    for k in range(log.shape[1]):
+        r = log_and_advance(tab, xs, log, k, T_M[k], T_Lm[k], d_L[k])
+        if r < 0:
+            return -r, k, events
+        events += r
+    return 0, log.shape[1], events
+
+
+@dataclass(frozen=True)
+class VelocityPI:
+    """Drive-side velocity PI with a forward-rectangular integral (BENCH-A).
+
+    ``e_k = omega_ref(t_k) - omega_M,k``, ``T_M,k = K_p e_k + K_i I_k``,
+    ``I_{k+1} = I_k + dt e_k``, i.e. ``C(z) = K_p + K_i dt / (z - 1)``.
+
+    Parameters
+    ----------
+    K_p : float
+        Proportional gain [N m s/rad].
+    K_i : float
+        Integral gain [N m/rad].
+    omega_ref : float, array or callable ``f(t)``
+        Velocity reference [rad/s] sampled at ``t_k``.
+    """
+
+    K_p: float
+    K_i: float
+    omega_ref: Any = 0.0
+
+    def __post_init__(self) -> None:
+        check_finite("K_p", self.K_p)
+        check_finite("K_i", self.K_i)
+
+    def run_compiled(self, tab, xs, sc, ss, T_Lm, d_L, log, dt):
+        w = input_array("omega_ref", self.omega_ref, log.shape[1], dt)
+        return _run_velocity_pi(
+            tab, xs, sc, ss, np.empty(4), float(self.K_p), float(self.K_i), dt, w, T_Lm, d_L, log
+        )
+
+
+@dataclass(frozen=True)
+class TorqueInput:
+    """Open loop: the motor torque [N m] given as a number, an array or ``f(t)``."""
+
+    T_M: Any
+
+    def run_compiled(self, tab, xs, sc, ss, T_Lm, d_L, log, dt):
+        u = input_array("T_M", self.T_M, log.shape[1], dt)
+        return _run_torque_input(tab, xs, u, T_Lm, d_L, log)
