@@ -8,8 +8,9 @@ from pathlib import Path
 import pytest
 
 from twoinertia.params import ParameterError
-from twoinertia.reproduce import CLAIMS, figures, reproduce
-from twoinertia.scenarios import CASES
+from twoinertia.plots import FIGURES
+from twoinertia.reproduce import reproduce
+from twoinertia.scenarios import CASES, CLAIMS
 
 PNG = b"\x89PNG\r\n\x1a\n"
 METRIC_NAMES = (
@@ -38,7 +39,7 @@ def run(tmp_path_factory) -> tuple[Path, dict, list]:
 def test_every_case_figure_and_file_is_written(run) -> None:
     out, payload, _ = run
     assert set(payload["cases"]) == set(CASES)
-    for f in figures():
+    for f in FIGURES:
         assert (out / f"{f.id}.png").read_bytes().startswith(PNG)
     assert (out / "index.html").exists()
     on_disk = json.loads((out / "metrics.json").read_text())
@@ -57,7 +58,7 @@ def test_progress_counts_every_step(run) -> None:
     _, _, calls = run
     total = calls[0][1]
     assert [c[0] for c in calls] == list(range(1, total + 1))
-    assert total == len(CASES) + len(figures()) + 1
+    assert total == len(CASES) + len(FIGURES) + 1
 
 
 def test_every_claim_is_checked_with_numbers_and_margin(run) -> None:

@@ -5,9 +5,9 @@ embedded as ``data:image/png;base64`` URIs, styling is an inline ``<style>``, an
 there is no script and no external link. All text from the caller is escaped with
 :func:`html.escape`. :func:`write_metrics_json` writes the machine-readable twin.
 
-Both write atomically: the content goes to a temporary file in the destination
-directory, which then replaces the destination with :func:`os.replace`, so a reader
-never sees a half-written file.
+Both write atomically (`twoinertia._atomic.write_atomic`): the content goes to a
+temporary file in the destination directory, which then replaces the destination
+with :func:`os.replace`, so a reader never sees a half-written file.
 """
 
 from __future__ import annotations
@@ -18,13 +18,13 @@ import json
 import math
 import os
 import re
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from twoinertia._atomic import write_atomic
 from twoinertia.params import ParameterError
 
 __all__ = ["render_html", "write_metrics_json", "to_jsonable"]
@@ -33,6 +33,7 @@ _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _GROUP_RE = re.compile(r"^(fig\d+)_")
 _CLAIM_KEYS = ("id", "figure", "statement", "passed", "evidence", "margin")
 _DISCREPANCY_KEYS = ("topic", "paper", "ours", "comment")
+_MAX_COLUMNS = 16  # a figure's metrics table with more columns is shown transposed
 
 _CSS = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2em auto;
@@ -87,24 +88,6 @@ def to_jsonable(obj: Any) -> Any:
     raise TypeError(f"cannot convert {type(obj).__name__} {obj!r} to JSON")
 
 
-def _atomic_write(path: str | os.PathLike[str], data: str) -> None:
-    dest = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, dest)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
 def write_metrics_json(path: str | os.PathLike[str], payload: Any) -> None:
     """Write ``payload`` as strict JSON (UTF-8, indented, keys in insertion order), atomically.
 
@@ -123,7 +106,7 @@ def write_metrics_json(path: str | os.PathLike[str], payload: Any) -> None:
     The output is valid for any strict JSON parser.
     """
     text = json.dumps(to_jsonable(payload), indent=2, allow_nan=False, ensure_ascii=False)
-    _atomic_write(path, text + "\n")
+    write_atomic(path, text + "\n")
 
 
 # --- HTML ------------------------------------------------------------------------------
@@ -188,6 +171,10 @@ def _group_cases(cases: Mapping[str, Mapping[str, Any]]) -> dict[str, list[str]]
     return {g: groups[g] for g in sorted(groups, key=order)}
 
 
+def _cell(case: Mapping[str, Any], metric: str) -> str:
+    return _num_td(case[metric]) if metric in case else "<td></td>"
+
+
 def _cases_html(cases: Mapping[str, Mapping[str, Any]]) -> str:
     if not cases:
         return "<p>No cases.</p>"
@@ -200,14 +187,22 @@ def _cases_html(cases: Mapping[str, Mapping[str, Any]]) -> str:
             columns.extend(c for c in cases[k] if c not in columns)
         title = f"Fig. {group[3:]}" if group != "other" else "Other cases"
         out.append(f'<h3 id="metrics-{_e(group)}">{_e(title)}</h3>')
-        out.append("<table><thead><tr><th>case</th>")
-        out.extend(f"<th>{_e(c)}</th>" for c in columns)
-        out.append("</tr></thead><tbody>")
-        for k in keys:
-            out.append(f'<tr><td class="mono">{_e(k)}</td>')
+        if len(columns) > _MAX_COLUMNS:  # too wide for a page: one row per metric
+            out.append("<table><thead><tr><th>metric</th>")
+            out.extend(f'<th class="mono">{_e(k)}</th>' for k in keys)
+            out.append("</tr></thead><tbody>")
             for c in columns:
-                out.append(_num_td(cases[k][c]) if c in cases[k] else "<td></td>")
-            out.append("</tr>")
+                out.append(f'<tr><td class="mono">{_e(c)}</td>')
+                out.extend(_cell(cases[k], c) for k in keys)
+                out.append("</tr>")
+        else:
+            out.append("<table><thead><tr><th>case</th>")
+            out.extend(f"<th>{_e(c)}</th>" for c in columns)
+            out.append("</tr></thead><tbody>")
+            for k in keys:
+                out.append(f'<tr><td class="mono">{_e(k)}</td>')
+                out.extend(_cell(cases[k], c) for c in columns)
+                out.append("</tr>")
         out.append("</tbody></table>")
     return "\n".join(out)
 
@@ -327,7 +322,8 @@ def render_html(
         Metrics per simulated or experimental case. Cases whose key starts with
         ``figNN_`` are grouped into one table per figure (ordered by NN); others go
         to a final "Other cases" table. Columns are the union of metric names in
-        order of first appearance; a missing metric is an empty cell, NaN is "NaN".
+        order of first appearance (a table of more than 16 columns is transposed:
+        one row per metric); a missing metric is an empty cell, NaN is "NaN".
     claims : list of dict
         Checked claims of the paper, each with keys ``id``, ``figure`` (linked when it
         equals a figure id), ``statement``, ``passed`` (bool), ``evidence`` (text with
@@ -379,4 +375,4 @@ def render_html(
         f"<title>{_e(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
         f"<h1>{_e(title)}</h1>\n<nav><ul>{toc}</ul></nav>\n{body}\n</body>\n</html>\n"
     )
-    _atomic_write(path, page)
+    write_atomic(path, page)

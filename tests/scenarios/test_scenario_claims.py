@@ -1,6 +1,6 @@
 """The paper's claims as tests on the case metrics, each with its stated margin.
 
-The margins are the named constants of `twoinertia.reproduce` (so the report
+The margins are the named constants of `twoinertia.scenarios.claims` (so the report
 and these tests quote the same numbers). Claims that this reproduction finds
 false are tested as such (``test_..._fails``): they document the finding, and
 fail loudly if a change to the model makes the finding go away, so that the
@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import pytest
 
-from twoinertia import reproduce as rp
+from twoinertia import scenarios
 from twoinertia.scenarios import CASES
+from twoinertia.scenarios import claims as rp
 
 
 @pytest.fixture(scope="module")
@@ -146,8 +147,8 @@ def test_fig16_paper_preset_does_not_follow_its_tuning_rule_fails(m) -> None:
 
 
 def test_check_claims_agrees_with_these_tests(m) -> None:
-    status = {c["id"]: c["passed"] for c in rp.check_claims(m)}
-    assert set(status) == {c.id for c in rp.CLAIMS}
+    status = {c["id"]: c["passed"] for c in scenarios.check_claims(m)}
+    assert set(status) == {c.id for c in scenarios.CLAIMS}
     expected_failures = {
         "fig16_preset_matches_rule",
         "fig17_sigmoid_paper_no_spike",

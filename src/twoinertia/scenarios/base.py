@@ -59,16 +59,16 @@ import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from twoinertia import metrics as tm
-from twoinertia.blocks import LowPass1
-from twoinertia.controller import ControllerDesign
-from twoinertia.design import design_controller
-from twoinertia.engine import Trace
 from twoinertia.params import ParameterError, PlantParams
+
+if TYPE_CHECKING:  # the controller and the engine pull python-control: imported where run
+    from twoinertia.controller import ControllerDesign
+    from twoinertia.engine import Trace
 
 __all__ = [
     "Case",
@@ -269,6 +269,8 @@ def base_design(params: PlantParams) -> ControllerDesign:
     velocities (`twoinertia.design.DEFAULT_SENSORS`). The ideal simulations use
     the same controller, so ideal and bench cases compare like with like.
     """
+    from twoinertia.design import design_controller
+
     return design_controller(params, delay=True)
 
 
@@ -286,6 +288,8 @@ def step_reference(
     t: np.ndarray, dt: float, amplitude: float, t_step: float, cutoff_Hz: float
 ) -> np.ndarray:
     """Step of ``amplitude`` [N m] at ``t_step`` [s] through a first-order low-pass [Hz]."""
+    from twoinertia.blocks import LowPass1
+
     raw = np.where(t >= t_step - 1e-12, amplitude, 0.0)
     return LowPass1(cutoff_Hz, dt).simulate(raw)
 
@@ -357,47 +361,32 @@ def design_for(params: PlantParams, s: Mapping[str, Any], **changes: Any) -> Con
     return d.replace(**changes) if changes else d
 
 
-def run_ideal(
+def run_loop(
     params: PlantParams,
     s: Mapping[str, Any],
     design: ControllerDesign,
     T_ref: np.ndarray,
     *,
+    bench: bool = False,
     d_L: np.ndarray | None = None,
 ) -> Trace:
-    """Section IV run: ideal measurements, no delay, load servo per ``s['servo']``."""
+    """Run the closed loop on the true plant with the dead zone ``s['eps_mrad']``.
+
+    ``bench=False``: a Section IV run, ideal measurements, no delay, load servo
+    per ``s['servo']``. ``bench=True``: a Section V run on
+    `twoinertia.bench.BenchConfig()` with the noise seed ``s['seed']``.
+    """
+    plant = plant_with_eps(params, s["eps_mrad"])
+    if bench:
+        from twoinertia.bench import BenchConfig, run_bench
+
+        return run_bench(
+            plant, design, T_ref, s["duration_s"], d_L=d_L, config=BenchConfig(), seed=s["seed"]
+        )
     from twoinertia.engine import LoadServo, simulate
 
-    return simulate(
-        plant_with_eps(params, s["eps_mrad"]),
-        design,
-        T_ref,
-        s["duration_s"],
-        servo=LoadServo() if s.get("servo", True) else None,
-        d_L=d_L,
-    )
-
-
-def run_on_bench(
-    params: PlantParams,
-    s: Mapping[str, Any],
-    design: ControllerDesign,
-    T_ref: np.ndarray,
-    *,
-    d_L: np.ndarray | None = None,
-) -> Trace:
-    """Section V run on `twoinertia.bench.BenchConfig()` with noise seed ``s['seed']``."""
-    from twoinertia.bench import BenchConfig, run_bench
-
-    return run_bench(
-        plant_with_eps(params, s["eps_mrad"]),
-        design,
-        T_ref,
-        s["duration_s"],
-        d_L=d_L,
-        config=BenchConfig(),
-        seed=s["seed"],
-    )
+    servo = LoadServo() if s.get("servo", True) else None
+    return simulate(plant, design, T_ref, s["duration_s"], servo=servo, d_L=d_L)
 
 
 def step_case_ref(s: Mapping[str, Any], dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -94,9 +94,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.out:
         _write_csv(args.out, result.table())
     if args.plot:
-        from twoinertia.plots import plot_case
+        from twoinertia.plots import plot_case, save_png
 
-        plot_case(result, args.plot)
+        save_png(plot_case(result), args.plot)
     print_json(
         {
             "case": result.name,

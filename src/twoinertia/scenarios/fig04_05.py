@@ -14,24 +14,31 @@ bench's ``motor_torque_noise_Nm``. The FRF is the period average
 (`twoinertia.ident.estimate_frf` with ``period``). The paper excites with the
 motor current; the torque constant is taken as known, so torque stands for
 current.
+
+Claim: the fitted model matches Table I. Finding: the paper's text gives a
+resonance of 71 Hz and an antiresonance of 57 Hz, which Table I does not.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
-from twoinertia.bench import BenchConfig
-from twoinertia.ident import Log, estimate_frf, fit_two_inertia, two_inertia_response
-from twoinertia.ident.experiments import frf_experiment
-from twoinertia.model import frf, resonances
+from twoinertia.model import resonances
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import Case, CaseResult
+from twoinertia.scenarios.claims import FREQ_RTOL, PARAM_RTOL, Claim, Metrics, quantity
+from twoinertia.scenarios.findings import Finding, plant_name
 
-__all__ = ["CASES"]
+__all__ = ["CASES", "CLAIMS", "FINDINGS", "PAPER_F_RESONANCE_HZ", "PAPER_F_ANTIRESONANCE_HZ"]
 
 _DT = 5e-4
+PAPER_F_RESONANCE_HZ = 71.0
+"""Resonance [Hz] the paper's text (Section II-B) gives for Table I."""
+PAPER_F_ANTIRESONANCE_HZ = 57.0
+"""Antiresonance [Hz] the paper's text (Section II-B) gives for Table I."""
 
 
 def _db(x: np.ndarray) -> np.ndarray:
@@ -39,6 +46,12 @@ def _db(x: np.ndarray) -> np.ndarray:
 
 
 def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+    # The bench and the identification pull scipy.signal and python-control: imported here.
+    from twoinertia.bench import BenchConfig
+    from twoinertia.ident import Log, estimate_frf, fit_two_inertia, two_inertia_response
+    from twoinertia.ident.experiments import frf_experiment
+    from twoinertia.model import frf
+
     bench = BenchConfig()
     run = frf_experiment(
         params,
@@ -107,3 +120,77 @@ CASES = (
         _run,
     ),
 )
+
+
+def _c_frf(m: Metrics) -> tuple[bool, str]:
+    f = m["fig04_frf"]
+    fr = f["f_resonance_fit_Hz"] / f["f_resonance_model_Hz"] - 1.0
+    fa = f["f_antiresonance_fit_Hz"] / f["f_antiresonance_model_Hz"] - 1.0
+    rel = [f["J_M_fit_rel_error"], f["J_L_fit_rel_error"], f["K_fit_rel_error"]]
+    ok = abs(fr) <= FREQ_RTOL and abs(fa) <= FREQ_RTOL and max(map(abs, rel)) <= PARAM_RTOL
+    return ok, (
+        f"fitted resonance {quantity(f['f_resonance_fit_Hz'], 'Hz')} (model "
+        f"{quantity(f['f_resonance_model_Hz'], 'Hz')}), antiresonance "
+        f"{quantity(f['f_antiresonance_fit_Hz'], 'Hz')} (model "
+        f"{quantity(f['f_antiresonance_model_Hz'], 'Hz')}); relative errors J_M "
+        f"{rel[0]:+.2%}, J_L {rel[1]:+.2%}, K {rel[2]:+.2%}"
+    )
+
+
+CLAIMS = (
+    Claim(
+        "fig04_model_fits",
+        "fig04_05",
+        "The bench behaves as a two-inertia system; the fitted model matches Table I "
+        "(Figs. 4-5, Tab. I)",
+        ("fig04_frf",),
+        f"resonance and antiresonance within {FREQ_RTOL:.0%}, J_M, J_L, K within {PARAM_RTOL:.0%}",
+        _c_frf,
+    ),
+)
+
+
+def value_for_antiresonance(params: PlantParams, name: str, f_Hz: float) -> float:
+    """The value of parameter ``name`` that puts the undamped antiresonance at ``f_Hz``.
+
+    The rest of ``params`` is kept; solved on `twoinertia.model.resonances`
+    (Brent's method on the logarithm of the parameter).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+    name : str
+        A positive field of `PlantParams`, e.g. ``"J_L"`` [kg m^2] or ``"K"`` [N m/rad].
+    f_Hz : float
+        The wanted antiresonance [Hz].
+    """
+    from scipy.optimize import brentq
+
+    x0 = float(getattr(params, name))
+
+    def gap(log_scale: float) -> float:
+        p = params.replace(**{name: x0 * math.exp(log_scale)})
+        return resonances(p)["f_antiresonance_undamped_Hz"] - f_Hz
+
+    return x0 * math.exp(brentq(gap, -20.0, 20.0, xtol=1e-12))
+
+
+def _resonance_finding(params: PlantParams, m: Metrics) -> dict[str, str]:
+    r = resonances(params)
+    J_L = value_for_antiresonance(params, "J_L", PAPER_F_ANTIRESONANCE_HZ)
+    K = value_for_antiresonance(params, "K", PAPER_F_ANTIRESONANCE_HZ)
+    name = plant_name(params)
+    return {
+        "topic": "Resonance / antiresonance (Section II-B, Tab. I)",
+        "paper": f"text: resonance {PAPER_F_RESONANCE_HZ:g} Hz, antiresonance "
+        f"{PAPER_F_ANTIRESONANCE_HZ:g} Hz",
+        "ours": f"{name} gives {r['f_resonance_undamped_Hz']:.1f} Hz and "
+        f"{r['f_antiresonance_undamped_Hz']:.1f} Hz",
+        "comment": f"{PAPER_F_ANTIRESONANCE_HZ:g} Hz would need J_L = {J_L * 1e3:.2f}e-3 kg m^2 "
+        f"or K = {K:.0f} N m/rad with the rest of {name}; the simulations use {name} as "
+        f"{'printed' if name == 'Table I' else 'given'}.",
+    }
+
+
+FINDINGS = (Finding("resonance_text", (), _resonance_finding),)

@@ -22,18 +22,22 @@ from typing import Any
 
 import numpy as np
 
-from twoinertia.bench import BenchConfig
-from twoinertia.ident import Log, identify_backlash
-from twoinertia.ident.experiments import backlash_experiment
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import Case, CaseResult
+from twoinertia.scenarios.claims import EPS_RTOL, Claim, Metrics, quantity
+from twoinertia.scenarios.findings import Finding
 
-__all__ = ["CASES"]
+__all__ = ["CASES", "CLAIMS", "FINDINGS"]
 
 _DT = 5e-4
 
 
 def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+    # The bench and the identification pull scipy.signal and python-control: imported here.
+    from twoinertia.bench import BenchConfig
+    from twoinertia.ident import Log, identify_backlash
+    from twoinertia.ident.experiments import backlash_experiment
+
     run = backlash_experiment(
         params,
         duration=s["duration_s"],
@@ -80,3 +84,27 @@ CASES = (
         _run,
     ),
 )
+
+
+def _c_eps(m: Metrics) -> tuple[bool, str]:
+    b = m["fig06_backlash"]
+    ok = abs(b["eps_identified_mrad"] / b["eps_true_mrad"] - 1.0) <= EPS_RTOL
+    return ok, (
+        f"identified eps {quantity(b['eps_identified_mrad'], 'mrad')} (eq. (1) integral "
+        f"{quantity(b['eps_identified_integral_mrad'], 'mrad')}) over "
+        f"{int(b['n_traversals'])} traversals, true {quantity(b['eps_true_mrad'], 'mrad')}"
+    )
+
+
+CLAIMS = (
+    Claim(
+        "fig06_backlash_identified",
+        "fig06",
+        "Averaging the reversals of drive-side velocity control identifies eps = 6.0 mrad "
+        "(Fig. 6, eq. (1))",
+        ("fig06_backlash",),
+        f"within {EPS_RTOL:.0%} of the plant's true eps",
+        _c_eps,
+    ),
+)
+FINDINGS: tuple[Finding, ...] = ()

@@ -21,13 +21,15 @@ from twoinertia.scenarios.base import (
     CaseResult,
     design_for,
     design_settings,
-    run_ideal,
+    run_loop,
     sine_metrics,
     sine_reference,
     time_vector,
 )
+from twoinertia.scenarios.claims import BETTER, HALF, STUCK_EXTRA_S, Claim, Metrics, quantity
+from twoinertia.scenarios.findings import Finding
 
-__all__ = ["CASES"]
+__all__ = ["CASES", "CLAIMS", "FINDINGS"]
 
 
 def _make(name: str, compensation: str, eps_mrad: float, what: str) -> Case:
@@ -35,7 +37,7 @@ def _make(name: str, compensation: str, eps_mrad: float, what: str) -> Case:
         design = design_for(params, s, compensation=s["compensation"])
         t = time_vector(s["duration_s"], design.dt)
         ref = sine_reference(t, s["amplitude_Nm"], s["freq_Hz"])
-        tr = run_ideal(params, s, design, ref)
+        tr = run_loop(params, s, design, ref)
         return CaseResult(
             name, "Fig. 9", {"response": tr}, sine_metrics(tr), {**s, **design_settings(design)}
         )
@@ -60,3 +62,51 @@ CASES = (
     ),
     _make("fig09_sine_linear", "none", 0.0, "linear plant (eps = 0) baseline"),
 )
+
+
+def _c_sticks(m: Metrics) -> tuple[bool, str]:
+    nc, lin = m["fig09_sine_nocomp"], m["fig09_sine_linear"]
+    ok = nc["stuck_time_s"] >= lin["stuck_time_s"] + STUCK_EXTRA_S
+    return ok, (
+        f"stuck time per reversal: no compensation {quantity(nc['stuck_time_s'], 's')}, "
+        f"linear plant {quantity(lin['stuck_time_s'], 's')}; max error after reversal "
+        f"{quantity(nc['max_error_after_reversal_Nm'])} vs "
+        f"{quantity(lin['max_error_after_reversal_Nm'])}"
+    )
+
+
+def _c_invdz(m: Metrics) -> tuple[bool, str]:
+    nc, iv = m["fig09_sine_nocomp"], m["fig09_sine_invdz"]
+    ok = (
+        iv["stuck_time_s"] <= HALF * nc["stuck_time_s"]
+        and iv["rms_error_Nm"] <= BETTER * nc["rms_error_Nm"]
+        and iv["max_error_after_reversal_Nm"] <= BETTER * nc["max_error_after_reversal_Nm"]
+    )
+    return ok, (
+        f"inverse dead zone vs none: stuck time {quantity(iv['stuck_time_s'], 's')} vs "
+        f"{quantity(nc['stuck_time_s'], 's')}; RMS error {quantity(iv['rms_error_Nm'])} vs "
+        f"{quantity(nc['rms_error_Nm'])}; max error after reversal "
+        f"{quantity(iv['max_error_after_reversal_Nm'])} vs "
+        f"{quantity(nc['max_error_after_reversal_Nm'])}"
+    )
+
+
+CLAIMS = (
+    Claim(
+        "fig09_nocomp_sticks",
+        "fig09",
+        "Without compensation T_s sticks at 0 N m after the reversals (Fig. 9)",
+        ("fig09_sine_nocomp", "fig09_sine_linear"),
+        f"stuck time at least {STUCK_EXTRA_S * 1e3:g} ms longer than on the linear plant",
+        _c_sticks,
+    ),
+    Claim(
+        "fig09_invdz_improves",
+        "fig09",
+        "The inverse dead zone shortens the sticking and lowers the error (Fig. 9)",
+        ("fig09_sine_nocomp", "fig09_sine_invdz"),
+        f"stuck time at most {HALF:g}x; RMS and post-reversal error at most {BETTER:g}x",
+        _c_invdz,
+    ),
+)
+FINDINGS: tuple[Finding, ...] = ()

@@ -10,7 +10,9 @@
 * ``fig15_disturbance_jtc_bench`` / ``fig15_disturbance_ltc_bench`` -- Fig. 15:
   0.5 N m load disturbance at 0.25 s (eps = 0).
 
-Every bench case takes the noise ``seed`` (default 0).
+Every bench case takes the noise ``seed`` (default 0). Claims: the RFOB
+estimate agrees with the sensor (Figs. 11-12), the inverse dead zone spikes
+(Figs. 13, 14(a)), and JTC/LTC hold their torques on the bench (Fig. 15).
 """
 
 from __future__ import annotations
@@ -20,29 +22,46 @@ from typing import Any
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import (
     EPS_PAPER_MRAD,
+    REVERSAL_HALF_WINDOW_S,
     SINE_DEFAULTS,
+    STEP_AMPLITUDE_NM,
     STEP_DEFAULTS,
     Case,
     CaseResult,
     design_for,
     design_settings,
     estimation_metrics,
-    run_on_bench,
+    run_loop,
     sine_metrics,
     sine_reference,
     step_case_ref,
     step_metrics,
     time_vector,
 )
-from twoinertia.scenarios.fig10 import make_disturbance_case
+from twoinertia.scenarios.claims import (
+    ESTIMATE_TOL_NM,
+    MORE_FACTOR,
+    SUPPRESS,
+    Claim,
+    Metrics,
+    quantity,
+)
+from twoinertia.scenarios.fig10 import (
+    HOLD_T_L_MARGIN,
+    HOLD_T_S_MARGIN,
+    holds_T_L,
+    holds_T_s,
+    make_disturbance_case,
+)
+from twoinertia.scenarios.findings import Finding
 
-__all__ = ["CASES", "make_sine_bench_case"]
+__all__ = ["CASES", "CLAIMS", "FINDINGS", "make_sine_bench_case"]
 
 
 def _run_step(params: PlantParams, s: dict[str, Any]) -> CaseResult:
     design = design_for(params, s)
     t, ref = step_case_ref(s, design.dt)
-    tr = run_on_bench(params, s, design, ref)
+    tr = run_loop(params, s, design, ref, bench=True)
     m = step_metrics(tr, s["t_step_s"], s["amplitude_Nm"])
     m.update(estimation_metrics(tr))
     return CaseResult(
@@ -66,7 +85,7 @@ def make_sine_bench_case(
             design = design.with_tuned_sigmoid(s["a"])
         t = time_vector(s["duration_s"], design.dt)
         ref = sine_reference(t, s["amplitude_Nm"], s["freq_Hz"])
-        tr = run_on_bench(params, s, design, ref)
+        tr = run_loop(params, s, design, ref, bench=True)
         m = sine_metrics(tr)
         m.update(estimation_metrics(tr))
         return CaseResult(name, figure, {"response": tr}, m, {**s, **design_settings(design)})
@@ -98,3 +117,70 @@ CASES = (
     make_disturbance_case("fig15_disturbance_jtc_bench", "Fig. 15", "jtc", 0.25, bench=True),
     make_disturbance_case("fig15_disturbance_ltc_bench", "Fig. 15", "ltc", 0.25, bench=True),
 )
+
+
+def _c_rfob(m: Metrics) -> tuple[bool, str]:
+    e11 = m["fig11_step_bench"]["rms_estimation_error_Nm"]
+    e12 = m["fig12_sine_nocomp_bench"]["rms_estimation_error_Nm"]
+    ok = e11 <= ESTIMATE_TOL_NM and e12 <= ESTIMATE_TOL_NM
+    return ok, (
+        f"RMS(T_s_hat - T_s_measured): step {quantity(e11)}, sine with backlash {quantity(e12)}"
+    )
+
+
+def _c_spike(m: Metrics) -> tuple[bool, str]:
+    nc, iv = m["fig12_sine_nocomp_bench"], m["fig13_sine_invdz_bench"]
+    ok = (
+        iv["peak_motor_torque_at_reversal_Nm"]
+        >= MORE_FACTOR * nc["peak_motor_torque_at_reversal_Nm"]
+        and iv["max_error_after_reversal_Nm"] <= SUPPRESS * nc["max_error_after_reversal_Nm"]
+    )
+    return ok, (
+        f"peak |T_M| within {REVERSAL_HALF_WINDOW_S * 1e3:g} ms of a reversal: inverse dead "
+        f"zone {quantity(iv['peak_motor_torque_at_reversal_Nm'])}, none "
+        f"{quantity(nc['peak_motor_torque_at_reversal_Nm'])}; max error after reversal "
+        f"{quantity(iv['max_error_after_reversal_Nm'])} vs "
+        f"{quantity(nc['max_error_after_reversal_Nm'])}"
+    )
+
+
+_FIG15 = ("fig15_disturbance_jtc_bench", "fig15_disturbance_ltc_bench")
+CLAIMS = (
+    Claim(
+        "fig11_12_rfob_agrees",
+        "fig11",
+        "The RFOB estimate agrees with the measured torque (Figs. 11-12)",
+        ("fig11_step_bench", "fig12_sine_nocomp_bench"),
+        f"RMS difference at most {ESTIMATE_TOL_NM:g} N m "
+        f"({100 * ESTIMATE_TOL_NM / STEP_AMPLITUDE_NM:g} % of the {STEP_AMPLITUDE_NM:g} N m "
+        "amplitude)",
+        _c_rfob,
+    ),
+    Claim(
+        "fig13_invdz_spike",
+        "fig12_13",
+        "On the bench, the inverse dead zone with a 10 Hz FF pseudo-differential lowers the "
+        "error after reversals but gives a motor-torque spike at them (Figs. 13, 14(a))",
+        ("fig12_sine_nocomp_bench", "fig13_sine_invdz_bench"),
+        f"peak |T_M| at reversals at least {MORE_FACTOR:g}x uncompensated; max error after "
+        f"reversal at most {SUPPRESS:g}x",
+        _c_spike,
+    ),
+    Claim(
+        "fig15_jtc_holds_Ts_bench",
+        "fig15",
+        "On the bench JTC keeps T_s under the load disturbance (Fig. 15, as Fig. 10(a))",
+        _FIG15,
+        HOLD_T_S_MARGIN,
+        holds_T_s(*_FIG15),
+    ),
+    Claim(
+        "fig15_ltc_holds_TL_bench",
+        "fig15",
+        "On the bench LTC keeps T_L under the load disturbance (Fig. 15, inferred)",
+        _FIG15,
+        HOLD_T_L_MARGIN,
+        holds_T_L(*_FIG15),
+    ),
+)
+FINDINGS: tuple[Finding, ...] = ()

@@ -5,6 +5,9 @@ preset ``K_sig = 0.050``; (b) the inverse dead zone ``x + eps sign(x)`` and the
 smoothed inverse ``zeta'(x)`` of eq. (5), for the paper's preset and for
 ``K_sig`` tuned by the paper's rule (tangent intercept = eps), with the
 slope-1 tangents at ``+-x1``. Memoryless curves, no simulation.
+
+Claim: the preset follows the paper's own tuning rule (it does not). Finding:
+the preset's intercept against the identified eps, from `twoinertia.compensation`.
 """
 
 from __future__ import annotations
@@ -21,8 +24,10 @@ from twoinertia.compensation import (
 )
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import Case, CaseResult
+from twoinertia.scenarios.claims import INTERCEPT_RTOL, Claim, Metrics, quantity
+from twoinertia.scenarios.findings import Finding
 
-__all__ = ["CASES", "A_VALUES"]
+__all__ = ["CASES", "CLAIMS", "FINDINGS", "A_VALUES", "preset_label"]
 
 A_VALUES = (1000.0, 2500.0, 5000.0, 10000.0)
 """Steepnesses [1/rad] drawn in Fig. 16(a)."""
@@ -71,3 +76,70 @@ CASES = (
         _run,
     ),
 )
+
+
+def preset_label(model: SigmoidModel = PAPER_SIGMOID) -> str:
+    """``"K_sig = 0.050, a = 5000"``: a sigmoid model's parameters as the paper writes them."""
+    return f"K_sig = {model.K_sig:.3f}, a = {model.a:g}"
+
+
+def _c_preset(m: Metrics) -> tuple[bool, str]:
+    g = m["fig16_models"]
+    ok = abs(g["intercept_paper_mrad"] / g["eps_mrad"] - 1.0) <= INTERCEPT_RTOL
+    return ok, (
+        f"tangent intercept of {preset_label()}: "
+        f"{quantity(g['intercept_paper_mrad'], 'mrad')}; identified eps "
+        f"{quantity(g['eps_mrad'], 'mrad')}; the rule gives K_sig = {g['K_sig_tuned']:.4f}"
+    )
+
+
+def _why_preset(m: Metrics, params: PlantParams) -> str:
+    g = m["fig16_models"]
+    x, eps = g["intercept_paper_mrad"], g["eps_mrad"]
+    if abs(x / (2.0 * eps) - 1.0) <= INTERCEPT_RTOL:
+        what = (
+            f"it matches the full play 2 eps = {2.0 * eps:g} mrad: the rule applied to the "
+            "full play instead of the half-width."
+        )
+    else:
+        what = (
+            f"neither eps = {eps:g} mrad nor the full play 2 eps = {2.0 * eps:g} mrad explains it."
+        )
+    return (
+        f"The intercept of the preset is {x:.1f} mrad; {what} "
+        f"The rule with eps = {eps:g} mrad gives K_sig = {g['K_sig_tuned']:.4f}."
+    )
+
+
+CLAIMS = (
+    Claim(
+        "fig16_preset_matches_rule",
+        "fig16",
+        "K_sig = 0.050 follows from the paper's tuning rule (tangent intercept = identified "
+        "dead-zone width) at a = 5000 (Section VI)",
+        ("fig16_models",),
+        f"intercept within {INTERCEPT_RTOL:.0%} of eps",
+        _c_preset,
+        _why_preset,
+    ),
+)
+
+
+def _preset_finding(params: PlantParams, m: Metrics) -> dict[str, str]:
+    eps_mrad = params.eps * 1e3
+    if params.eps > 0.0:
+        tuned = SigmoidModel.tuned(params.eps, PAPER_SIGMOID.a)
+        rule = f"the rule gives K_sig = {tuned.K_sig:.4f}"
+    else:
+        rule = "without backlash the rule has no width to match"
+    return {
+        "topic": f"Sigmoid preset {preset_label()} (Section VI)",
+        "paper": "K_sig tuned by matching the tangent intercept to the identified width",
+        "ours": f"intercept of the preset {PAPER_SIGMOID.intercept * 1e3:.1f} mrad vs "
+        f"eps = {eps_mrad:.1f} mrad; {rule}",
+        "comment": "both are run (fig17_sine_sigmoid_paper_bench and "
+        "fig17_sine_sigmoid_tuned_bench); neither is corrected.",
+    }
+
+
+FINDINGS = (Finding("sigmoid_preset", (), _preset_finding),)
