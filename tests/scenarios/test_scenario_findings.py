@@ -30,10 +30,14 @@ from twoinertia.scenarios.fig07 import DESIGN_LOOPS, loop_reports
 NUMBER = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 # Numbers that are names, not values: case ids, figure/section/equation numbers.
 NAME_LIKE = re.compile(
-    r"fig\d+\w*|Figs?\. [\d, ()a-z-]+|Section [IVX]+(?:-[A-Z])?|eq\. \(\d\)|Tab\. I|2 eps|\^\d"
+    r"fig\d+\w*|Figs?\. [\d, ()a-z-]+|Section [IVX]+(?:-[A-Z])?|eq\. \(\d\)|Tab\. I|2 eps|\^\d|slope-1"
 )
 ROOT_RTOL = 1e-9  # brentq's xtol is 1e-12 on the log of the parameter
 MODEL_RTOL = 1e-12
+
+
+def _g(value: object) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 def _numbers(text: str) -> list[str]:
@@ -41,14 +45,14 @@ def _numbers(text: str) -> list[str]:
 
 
 class _Synthetic(Mapping[str, float]):
-    """Metrics of one case: any name gives a value fixed by the name, times ``scale``."""
+    """Metrics of one case: any name gives a value seeded by (render, case, name)."""
 
-    def __init__(self, scale: float) -> None:
-        self.scale = scale
+    def __init__(self, tag: str) -> None:
+        self.tag = tag
 
     def __getitem__(self, key: str) -> float:
-        u = np.random.default_rng(zlib.crc32(key.encode())).random()
-        return self.scale * 10.0 ** (3.0 * u - 1.0)  # 0.1 to 100
+        u = np.random.default_rng(zlib.crc32(f"{self.tag}/{key}".encode())).random()
+        return 10.0 ** (3.0 * u - 1.0)  # 0.1 to 100
 
     def __iter__(self) -> Iterator[str]:
         return iter(())
@@ -57,9 +61,9 @@ class _Synthetic(Mapping[str, float]):
         return 0
 
 
-def _synthetic_metrics(scale: float) -> dict[str, Mapping[str, float]]:
-    """Every metric of every case, from the metric's name and ``scale``."""
-    return {name: _Synthetic(scale) for name in sc.CASES}
+def _synthetic_metrics(render: int) -> dict[str, Mapping[str, float]]:
+    """Every metric of every case, a different value for each ``render``."""
+    return {name: _Synthetic(f"{render}/{name}") for name in sc.CASES}
 
 
 def test_the_antiresonance_inversion_matches_the_closed_form() -> None:
@@ -99,8 +103,8 @@ def test_no_number_in_the_prose_is_typed_in() -> None:
     named constant the text quotes (the failed claim's margin, a metric window, Ms <= 3,
     a finding's case settings)."""
     renders = []
-    for p, scale in ((PlantParams(), 1.0), (PlantParams(J_L=0.8e-3, K=110.0, eps=4e-3), 1.37)):
-        m = _synthetic_metrics(scale)
+    for render, p in enumerate((PlantParams(), PlantParams(J_L=0.8e-3, K=110.0, eps=4e-3))):
+        m = _synthetic_metrics(render)
         claims = sc.check_claims(m, p)
         for c in claims:  # every failure reason, whether or not these metrics fail
             claim = next(k for k in sc.CLAIMS if k.id == c["id"])
@@ -113,7 +117,7 @@ def test_no_number_in_the_prose_is_typed_in() -> None:
     constants |= set(_numbers(f"{REVERSAL_HALF_WINDOW_S * 1e3:g} {VIBRATION_DELAY_S:g}"))
     margins = {c.id: set(_numbers(c.margin)) for c in sc.CLAIMS}
     settings = [  # a finding may quote the settings its cases ran with
-        {n for case in f.cases for v in sc.CASES[case].defaults.values() for n in _numbers(str(v))}
+        {n for case in f.cases for v in sc.CASES[case].defaults.values() for n in _numbers(_g(v))}
         for f in sc.FINDINGS
     ]
     assert len(renders[0]) == len(renders[1]) == len(sc.FINDINGS) + len(sc.CLAIMS)
