@@ -228,6 +228,30 @@ def test_render_html_rejects_bad_input_and_writes_nothing(tmp_path: Path) -> Non
     assert list(tmp_path.glob(".r.html.*")) == []  # no temporary file left behind
 
 
+def test_a_wide_metrics_table_is_transposed(tmp_path: Path) -> None:
+    """More metrics than fit across a page: one row per metric, one column per case."""
+    out = tmp_path / "r.html"
+    wide = {f"m{i}_Hz": float(i) for i in range(20)}
+    render_html(
+        out,
+        title="t",
+        params={},
+        design={},
+        cases={"fig07_loops": wide, "fig08_a": {"x": 1.5}},
+        claims=[],
+        figures=[],
+        discrepancies=[],
+        meta={},
+    )
+    text = out.read_text(encoding="utf-8").replace("\n", "")
+    fig07 = text[text.index('id="metrics-fig07"') : text.index('id="metrics-fig08"')]
+    assert '<th>metric</th><th class="mono">fig07_loops</th>' in fig07
+    for i in range(20):
+        assert f'<tr><td class="mono">m{i}_Hz</td><td class="num">{i}</td></tr>' in fig07
+    fig08 = text[text.index('id="metrics-fig08"') :]
+    assert "<th>case</th><th>x</th>" in fig08  # a narrow table keeps one row per case
+
+
 def test_render_html_replaces_existing_file(tmp_path: Path) -> None:
     out = tmp_path / "r.html"
     out.write_text("old")

@@ -11,6 +11,7 @@ from twoinertia.params import ParameterError
 from twoinertia.plots import FIGURES
 from twoinertia.reproduce import reproduce
 from twoinertia.scenarios import CASES, CLAIMS
+from twoinertia.scenarios.fig07 import loop_reports
 
 PNG = b"\x89PNG\r\n\x1a\n"
 METRIC_NAMES = (
@@ -46,6 +47,8 @@ def test_every_case_figure_and_file_is_written(run) -> None:
     assert set(on_disk) >= {"params", "design", "cases", "claims"}
     assert on_disk["params"]["eps"] == 0.006
     assert on_disk["design"]["f_ldob_Hz"] == payload["design"]["f_ldob_Hz"]
+    # The loop analyses are read from the fig07_loops case, not recomputed.
+    assert payload["design"] | loop_reports(CASES["fig07_loops"].run()) == payload["design"]
 
 
 def test_the_brief_s_metric_names_all_appear(run) -> None:
