@@ -121,9 +121,10 @@ def reproduce(
     claims = check_claims(metrics, params)
     fig_entries = []
     for f in selected:
+        t0 = time.perf_counter()
         path = save_png(f.draw(results), out / f"{f.id}.png")
         fig_entries.append((f.caption, path, f.id))
-        tick(f"figure {path.name}")
+        tick(f"figure {path.name} ({time.perf_counter() - t0:.2f} s)")
     meta = {
         "package": "twoinertia",
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),

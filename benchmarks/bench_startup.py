@@ -1,0 +1,224 @@
+"""Start-up and report benchmark: import, ``--help`` and a warm ``twoinertia reproduce``.
+
+    python benchmarks/bench_startup.py [--json] [--runs 5] [--reproduce-runs 3]
+
+Measured in one run, each against a baseline timed in the same run:
+
+* ``python -c "import numpy"``, ``python -c "import twoinertia"`` and
+  ``twoinertia --help``: median wall time of ``--runs`` fresh processes each;
+  the last two as ratios to the first (target <= 3x);
+* ``python -X importtime -c "import twoinertia"``: whether ``matplotlib.pyplot``,
+  ``control`` or ``scipy.signal`` is imported (target: none of them);
+* ``twoinertia reproduce --out TMPDIR``: one warm-up run (the numba cache and
+  the file cache hot), then the median of ``--reproduce-runs`` runs, as a ratio
+  to the pure-Python RK4 baseline of BENCH-A (`bench_a.run_python_rk4`, median
+  of ``--runs`` calls in this process; target <= 60x), with where the time goes
+  (the cases, the figures, the rest: interpreter start, imports, writing) read
+  from the command's progress lines;
+* the ``duplicates`` command's count of pairs of repeated code in ``src/``
+  (target <= 5).
+
+Progress goes to stderr; ``--json`` prints exactly one JSON object on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from bench_a import run_python_rk4  # noqa: E402  (the BENCH-A baseline, not a copy)
+
+HEAVY = ("matplotlib.pyplot", "control", "scipy.signal")
+IMPORT_RATIO_MAX = 3.0
+REPRODUCE_RATIO_MAX = 60.0
+DUPLICATES_MAX = 5
+_PROGRESS = re.compile(r"\] (case|figure) \S+ \(([\d.]+) s\)")
+
+
+def _cli() -> list[str]:
+    """The installed ``twoinertia`` script next to this interpreter, else ``python -m``."""
+    script = Path(sys.executable).with_name("twoinertia")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "twoinertia"]
+
+
+def _wall(cmd: Sequence[str]) -> tuple[float, subprocess.CompletedProcess[str]]:
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    elapsed = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} exited {proc.returncode}: {proc.stderr[-1000:]}")
+    return elapsed, proc
+
+
+def median_process_time(cmd: Sequence[str], runs: int) -> float:
+    """Median wall time [s] of ``runs`` fresh processes of ``cmd`` (after one untimed run)."""
+    _wall(cmd)
+    return statistics.median(_wall(cmd)[0] for _ in range(runs))
+
+
+def heavy_imports() -> dict[str, bool]:
+    """Which of `HEAVY` ``python -X importtime -c "import twoinertia"`` lists."""
+    _, proc = _wall([sys.executable, "-X", "importtime", "-c", "import twoinertia"])
+    names = {line.rsplit("|", 1)[-1].strip() for line in proc.stderr.splitlines() if "|" in line}
+    return {name: name in names for name in HEAVY}
+
+
+def median_call_time(fn: Callable[[], object], runs: int) -> float:
+    """Median wall time [s] of ``runs`` calls of ``fn`` in this process (after one warm-up)."""
+    fn()
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def reproduce_times(runs: int) -> dict[str, float]:
+    """Warm ``twoinertia reproduce``: medians [s] of the total, its cases and its figures."""
+    out = tempfile.mkdtemp(prefix="bench_startup_")
+    try:
+        cmd = [*_cli(), "reproduce", "--out", out]
+        _wall(cmd)  # warm-up: numba cache, file cache
+        totals, cases, figures = [], [], []
+        for _ in range(runs):
+            elapsed, proc = _wall(cmd)
+            steps = _PROGRESS.findall(proc.stderr)
+            totals.append(elapsed)
+            cases.append(sum(float(s) for kind, s in steps if kind == "case"))
+            figures.append(sum(float(s) for kind, s in steps if kind == "figure"))
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    total = statistics.median(totals)
+    c, f = statistics.median(cases), statistics.median(figures)
+    return {"total_s": total, "cases_s": c, "figures_s": f, "rest_s": total - c - f}
+
+
+def duplicate_pairs(src: Path) -> tuple[int | None, str]:
+    """The number of pairs the ``duplicates`` command reports for ``src``, and its first line."""
+    exe = shutil.which("duplicates")
+    if exe is None:
+        return None, "duplicates: command not found"
+    proc = subprocess.run([exe, "--repo", str(src)], capture_output=True, text=True, check=False)
+    first = proc.stdout.strip().splitlines()[0] if proc.stdout.strip() else proc.stderr.strip()
+    if first.startswith("no duplicates"):
+        return 0, first
+    m = re.match(r"(\d+) pairs?", first)
+    return (int(m.group(1)) if m else None), first
+
+
+def run(runs: int, reproduce_runs: int, log: Callable[[str], None]) -> dict[str, Any]:
+    """Every measurement of the module docstring, in one run."""
+    res: dict[str, Any] = {}
+    res["import_numpy_s"] = median_process_time([sys.executable, "-c", "import numpy"], runs)
+    log(f"import numpy: {res['import_numpy_s']:.3f} s")
+    res["import_twoinertia_s"] = median_process_time(
+        [sys.executable, "-c", "import twoinertia"], runs
+    )
+    log(f"import twoinertia: {res['import_twoinertia_s']:.3f} s")
+    res["help_s"] = median_process_time([*_cli(), "--help"], runs)
+    log(f"twoinertia --help: {res['help_s']:.3f} s")
+    res["import_ratio"] = res["import_twoinertia_s"] / res["import_numpy_s"]
+    res["help_ratio"] = res["help_s"] / res["import_numpy_s"]
+    res["heavy_imports"] = heavy_imports()
+    log(f"importtime: {res['heavy_imports']}")
+    res["rk4_baseline_s"] = median_call_time(run_python_rk4, runs)
+    log(f"BENCH-A python RK4: {res['rk4_baseline_s']:.4f} s")
+    res["reproduce"] = reproduce_times(reproduce_runs)
+    log(f"reproduce: {res['reproduce']}")
+    res["reproduce_ratio"] = res["reproduce"]["total_s"] / res["rk4_baseline_s"]
+    res["duplicates"], res["duplicates_line"] = duplicate_pairs(HERE.parent / "src")
+    log(res["duplicates_line"])
+    res["targets"] = {
+        "import_ratio_max": IMPORT_RATIO_MAX,
+        "help_ratio_max": IMPORT_RATIO_MAX,
+        "heavy_imports": "none",
+        "reproduce_ratio_max": REPRODUCE_RATIO_MAX,
+        "duplicates_max": DUPLICATES_MAX,
+    }
+    res["runs"], res["reproduce_runs"] = runs, reproduce_runs
+    return res
+
+
+def format_table(r: dict[str, Any]) -> str:
+    """The result as a table, one line per measurement, with its target."""
+
+    def ok(good: bool) -> str:
+        return "ok" if good else "over target"
+
+    def row(label: str, value: str, note: str) -> str:
+        return f"{label:<32} {value:>16}  {note}"
+
+    rep = r["reproduce"]
+    heavy = ", ".join(name for name, seen in r["heavy_imports"].items() if seen) or "none"
+    dup = r["duplicates"]
+    imp, hlp, repro = r["import_ratio"], r["help_ratio"], r["reproduce_ratio"]
+    return "\n".join(
+        [
+            f"bench_startup: medians of {r['runs']} fresh processes; ratios in this run",
+            row('python -c "import numpy"', f"{r['import_numpy_s']:.3f} s", "baseline"),
+            row(
+                'python -c "import twoinertia"',
+                f"{r['import_twoinertia_s']:.3f} s",
+                f"{imp:.1f}x (<= {IMPORT_RATIO_MAX:g}x: {ok(imp <= IMPORT_RATIO_MAX)})",
+            ),
+            row(
+                "twoinertia --help",
+                f"{r['help_s']:.3f} s",
+                f"{hlp:.1f}x (<= {IMPORT_RATIO_MAX:g}x: {ok(hlp <= IMPORT_RATIO_MAX)})",
+            ),
+            row("import twoinertia pulls", heavy, f"(of {', '.join(HEAVY)}; target none)"),
+            row("BENCH-A pure-Python RK4", f"{r['rk4_baseline_s'] * 1e3:.1f} ms", "baseline"),
+            row(
+                "warm twoinertia reproduce",
+                f"{rep['total_s']:.2f} s",
+                f"{repro:.0f}x (<= {REPRODUCE_RATIO_MAX:g}x: {ok(repro <= REPRODUCE_RATIO_MAX)}; "
+                f"median of {r['reproduce_runs']} after a warm-up)",
+            ),
+            row(
+                "  of which cases, figures, rest",
+                f"{rep['cases_s']:.2f}, {rep['figures_s']:.2f}, {rep['rest_s']:.2f} s",
+                "(rest: interpreter start, imports, writing)",
+            ),
+            row(
+                "duplicates in src/",
+                f"{'?' if dup is None else dup} pairs",
+                f"(<= {DUPLICATES_MAX}: {ok(dup is not None and dup <= DUPLICATES_MAX)})",
+            ),
+        ]
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON object to stdout")
+    parser.add_argument("--runs", type=int, default=5, help="fresh processes per command (5)")
+    parser.add_argument(
+        "--reproduce-runs", type=int, default=3, help="timed reproduce runs after a warm-up (3)"
+    )
+    args = parser.parse_args(argv)
+    if args.runs < 1 or args.reproduce_runs < 1:
+        parser.error("--runs and --reproduce-runs must be >= 1")
+
+    def log(msg: str) -> None:
+        print(msg, file=sys.stderr, flush=True)
+
+    result = run(args.runs, args.reproduce_runs, log)
+    print(json.dumps(result, indent=2) if args.json else format_table(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
