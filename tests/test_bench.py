@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from twoinertia.bench import BenchConfig, quantize_angle, run_bench
+from twoinertia.bench import BenchConfig, run_bench
 from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign
 from twoinertia.engine import LoadServo, simulate
@@ -32,7 +32,6 @@ def test_defaults_are_the_documented_bench() -> None:
     assert c.delay is True
     assert c.T_max == 5.0
     assert isinstance(c.servo, LoadServo)
-    assert c.sensors().velocity == "pseudo"
     np.testing.assert_allclose(c.resolution, Q20, rtol=1e-15)
     d = c.to_dict()
     assert d["servo"]["K_p"] == pytest.approx(LoadServo().K_p)
@@ -45,7 +44,6 @@ def test_defaults_are_the_documented_bench() -> None:
         ("motor_torque_noise_Nm", math.nan),
         ("T_max", 0.0),
         ("encoder_bits", 0),
-        ("velocity_cutoff_Hz", -1.0),
         ("torque_sensor_cutoff_Hz", 0.0),
         ("servo", "pid"),
     ],
@@ -53,13 +51,6 @@ def test_defaults_are_the_documented_bench() -> None:
 def test_invalid_settings_are_rejected(field: str, value: object) -> None:
     with pytest.raises(ParameterError, match=field.split("_Hz")[0].split("_Nm")[0]):
         BenchConfig(**{field: value})
-
-
-def test_quantize_angle_error_is_at_most_half_a_count() -> None:
-    x = np.random.default_rng(1).uniform(-3.0, 3.0, 1000)
-    q = quantize_angle(x, 20)
-    assert np.max(np.abs(q - x)) <= 0.5 * Q20 * (1 + 1e-9)
-    np.testing.assert_allclose(np.round(q / Q20), q / Q20, atol=1e-6)
 
 
 def test_measured_torque_is_the_sensor_model_of_the_true_torque() -> None:
@@ -104,7 +95,10 @@ def test_same_seed_same_run_other_seed_other_noise() -> None:
 
 
 def test_bench_equals_simulate_with_the_same_ingredients() -> None:
-    """run_bench adds only the sensor: the loop is simulate() with the bench's options."""
+    """run_bench adds only the sensor: the loop is simulate() with the bench's options.
+
+    The controller measures the bench's 20-bit angles with its own velocity estimator.
+    """
     cfg = BenchConfig(motor_torque_noise_Nm=0.0)
     tr = run_bench(P, DESIGN, SINE, DURATION, config=cfg)
     ref = simulate(
@@ -113,7 +107,7 @@ def test_bench_equals_simulate_with_the_same_ingredients() -> None:
         SINE,
         DURATION,
         servo=cfg.servo,
-        sensors=cfg.sensors(),
+        sensors=DESIGN.sensors(cfg.encoder_bits),
         delay=True,
     )
     np.testing.assert_array_equal(tr.T_s, ref.T_s)

@@ -253,7 +253,8 @@ def test_wrong_state_rejected():
 _FRESH = """
 import numpy as np
 from twoinertia import blocks as b
-b.LowPass1(50.0, 5e-4).simulate(np.ones(3))
+lp = b.LowPass1(50.0, 5e-4)
+lp.step(lp.initial_state(), 1.0)
 b.PI(1.0, 1.0, 5e-4, -1.0, 1.0).simulate(np.ones(3))
 b.PID(1.0, 1.0, 1e-3, 5e-4).simulate(np.ones(3))
 b.PGain(1.0).simulate(np.ones(3))
@@ -278,3 +279,25 @@ def test_numba_cache_loads_in_a_fresh_process():
     seen, hits = map(int, runs[1].stdout.split())
     assert seen >= 1  # every kernel went through the cache machinery
     assert hits >= 1  # and the second process loaded every kernel from the cache
+
+
+@pytest.mark.parametrize(
+    "block",
+    [
+        LowPass1(50.0, 5e-4),
+        LowPass2(120.0, 5e-4, zeta=0.3),
+        PseudoDifferential(5e-4, cutoff_Hz=10.0),
+        DiscreteTF((1.05e-3, 1e-2), (1.0 / (2 * np.pi * 500.0), 1.0), 5e-4),
+    ],
+    ids=["lp1", "lp2", "pd", "tf"],
+)
+def test_whole_signal_filtering_equals_the_per_sample_kernel_bit_for_bit(block) -> None:
+    """simulate() is scipy.signal.lfilter on the block's coefficients; step() is tf2_step.
+
+    Both evaluate direct form II transposed with the same order of operations,
+    so the results must be identical, not merely close.
+    """
+    u = np.random.default_rng(7).standard_normal(5000) * 10.0 ** np.linspace(-3, 3, 5000)
+    state = block.initial_state()
+    per_sample = np.array([block.step(state, uk) for uk in u])
+    np.testing.assert_array_equal(block.simulate(u), per_sample)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from twoinertia import PlantParams, SensorConfig
+from twoinertia import PlantParams
 from twoinertia.analysis import loop_report
 from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign
@@ -101,11 +101,10 @@ def test_default_design_is_stable_with_the_stated_margin(design):
 
 
 def test_realtime_step_reproduces_the_simulated_controller(design):
-    sensors = SensorConfig(velocity="pseudo", velocity_cutoff_Hz=500.0)
     n = 1000
     ref = _step(n)
-    tr = simulate(P0, design, ref, n * DT, servo=LoadServo(), sensors=sensors)
-    rt = RealTimeController(design, velocity="pseudo", velocity_cutoff_Hz=500.0)
+    tr = simulate(P0, design, ref, n * DT, servo=LoadServo(), sensors=design.sensors())
+    rt = RealTimeController(design)
     T = np.array([rt.step(tr.theta_M[k], tr.theta_L[k], ref[k], tr.T_Lm[k]) for k in range(n)])
     np.testing.assert_allclose(T, tr.T_M, rtol=0, atol=1e-12)
     rt.reset()

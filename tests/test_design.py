@@ -46,15 +46,21 @@ def test_export_control_gives_discrete_python_control_systems():
         "RFOB",
         "LDOB",
         "Q_FF",
-        "pseudo_differential",
-        "torque_PI",
+        "PD",
+        "PI",
         "C_P",
+        "inv_K",
+        "velocity",
         "controller",
         "plant",
         "loop",
         "closed_loop",
     ):
         assert out[key].dt == pytest.approx(5e-4), key
+    # Named signals of Fig. 7 on every block.
+    assert list(out["RFOB"].input_labels) == ["T_M", "omega_M"]
+    assert list(out["RFOB"].output_labels) == ["T_s_hat"]
+    assert list(out["PI"].input_labels) == ["T_s_err"]
     # RFOB at DC: Q u - Q (J s + D) omega -> [1, -D_Mn].
     np.testing.assert_allclose(np.ravel(control.dcgain(out["RFOB"])), [1.0, -P.D_M], rtol=1e-9)
 

@@ -20,7 +20,6 @@ import numpy as np
 
 from twoinertia import model
 from twoinertia.controller import N_DYN, STATE_SIZE, ControllerDesign, controller_step
-from twoinertia.discretize import to_control
 from twoinertia.params import PlantParams
 from twoinertia.sensors import SensorConfig
 
@@ -114,11 +113,7 @@ def _measured_plant(
     if sensors is None or sensors.velocity == "ideal":
         return control.ss(Ap, Bp, sel[2:4], np.zeros((2, 1)), dt), ts_row
     # Velocity estimated from the angles, one estimator per side.
-    if sensors.velocity == "pseudo":
-        v = to_control(sensors.coefficients(dt)[3:8], dt)
-    else:
-        v = control.tf([1.0, -1.0], [dt, 0.0], dt)
-    v = control.ss(v)
+    v = control.ss(sensors.estimator.to_control(dt))
     Av = np.kron(np.eye(2), v.A)
     Bv = np.kron(np.eye(2), v.B)
     Cv = np.kron(np.eye(2), v.C)
@@ -253,29 +248,24 @@ def _margins(L: control.StateSpace, dt: float, n: int = 2500) -> dict[str, float
 
 
 def export_control(
-    design: ControllerDesign, params: PlantParams | None = None, delay: bool = False
+    design: ControllerDesign,
+    params: PlantParams | None = None,
+    delay: bool = False,
+    sensors: SensorConfig | None = None,
 ) -> dict[str, Any]:
     """Every designed block and the loop as python-control discrete systems (dt = design.dt).
 
-    Keys: ``DOB``, ``RFOB``, ``LDOB`` (inputs ``[u, omega]``), ``Q_FF`` (velocity FF
-    ``Q_FF (J_Mn s + D_Mn)``), ``pseudo_differential``, ``torque_PI``, ``C_P``,
+    Keys: the linear blocks of `ControllerDesign.to_control` (``C_P``, ``Q_FF``,
+    ``DOB``, ``RFOB``, ``LDOB``, ``PD``, ``PI``, ``inv_K``, ``velocity``), then
     ``controller`` (the whole linear controller, inputs
-    ``[omega_M, omega_L, T_ref, T_Lm]``), ``plant`` (ZOH), ``loop`` (broken at the
-    motor-torque input) and ``closed_loop`` (``T_ref -> [T_s, T_M]``).
+    ``[omega_M, omega_L, T_ref, T_Lm]``), ``plant`` (ZOH, `twoinertia.model`),
+    ``loop`` (broken at the motor-torque input) and ``closed_loop``
+    (``T_ref -> [T_s, T_M]``), for the plant ``params``, ``delay`` and ``sensors``
+    as in `loop_report`.
     """
-    from twoinertia.blocks import PI, PGain, PseudoDifferential
-    from twoinertia.controller import C_QFF
-
     params = params or design.nominal
-    rep = loop_report(design, params, delay)
-    pi = design.torque_pi
-    out: dict[str, Any] = {name: obs.to_control() for name, obs in design.observers().items()}
-    out["Q_FF"] = to_control(design.coef[C_QFF : C_QFF + 5], design.dt)
-    out["pseudo_differential"] = PseudoDifferential(
-        design.dt, cutoff_Hz=design.f_pd_Hz
-    ).to_control()
-    out["torque_PI"] = PI(pi["K_p"], pi["K_i"], design.dt).to_control()
-    out["C_P"] = PGain(design.K_P).to_control(design.dt)
+    rep = loop_report(design, params, delay, sensors)
+    out = design.to_control()
     out["controller"] = controller_ss(design)
     out["plant"] = model.discretize(params, design.dt, outputs=("omega_M", "omega_L", "T_s"))
     out["loop"] = rep.loop

@@ -8,11 +8,12 @@ bandwidth torque sensor" and "to avoid exceeding maximum motor torque"):
 
 * **Encoders** -- 20 bits per revolution on both sides (6.0 urad per count);
   the controller sees only the quantized angles.
-* **Velocities** -- computed from the quantized angles by the
-  pseudo-differential ``s/(tau s + 1)`` (Tustin) with cutoff
-  ``velocity_cutoff_Hz = 500 Hz``: 2.5 times the designed velocity-loop
-  bandwidth and half the Nyquist frequency. One encoder count per sample
-  (6 urad / 0.5 ms = 0.012 rad/s) is the velocity resolution.
+* **Velocities** -- computed from the quantized angles by the controller's
+  own estimator (`ControllerDesign.velocity`, by default the
+  pseudo-differential ``s/(tau s + 1)`` (Tustin) at
+  `twoinertia.sensors.DEFAULT_VELOCITY_CUTOFF_HZ`: 2.5 times the designed
+  velocity-loop bandwidth and half the Nyquist frequency). One encoder count
+  per sample (6 urad / 0.5 ms = 0.012 rad/s) is the velocity resolution.
 * **Computation delay** -- one sample: the motor torque computed at ``t_k`` is
   applied from ``t_{k+1}`` (`twoinertia.engine.simulate` ``delay=True``).
   `twoinertia.design.design_controller` is told about it (``delay=True``).
@@ -45,7 +46,6 @@ Noise is drawn from ``numpy.random.default_rng`` streams spawned from the
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field
 from dataclasses import replace as _replace
 from typing import Any
@@ -58,7 +58,7 @@ from twoinertia.engine import LoadServo, Trace, n_steps, simulate
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
 from twoinertia.sensors import SensorConfig
 
-__all__ = ["BenchConfig", "run_bench", "quantize_angle"]
+__all__ = ["BenchConfig", "run_bench"]
 
 
 @dataclass(frozen=True)
@@ -69,9 +69,6 @@ class BenchConfig:
     ----------
     encoder_bits : int
         Encoder resolution on both sides [bits per revolution]. Paper: 20.
-    velocity_cutoff_Hz : float
-        Cutoff of the pseudo-differential giving the velocities from the
-        quantized angles [Hz].
     delay : bool
         One-sample computation delay.
     torque_sensor_cutoff_Hz : float
@@ -87,7 +84,6 @@ class BenchConfig:
     """
 
     encoder_bits: int = 20
-    velocity_cutoff_Hz: float = 500.0
     delay: bool = True
     torque_sensor_cutoff_Hz: float = 500.0
     torque_sensor_noise_Nm: float = 0.01
@@ -96,8 +92,7 @@ class BenchConfig:
     servo: LoadServo | None = field(default_factory=LoadServo)
 
     def __post_init__(self) -> None:
-        # SensorConfig validates the encoder and the velocity filter.
-        self.sensors()
+        SensorConfig(encoder_bits=self.encoder_bits)  # validates the encoder
         check_positive("torque_sensor_cutoff_Hz", self.torque_sensor_cutoff_Hz, "Hz")
         check_nonnegative("torque_sensor_noise_Nm", self.torque_sensor_noise_Nm, "N m")
         check_nonnegative("motor_torque_noise_Nm", self.motor_torque_noise_Nm, "N m")
@@ -108,18 +103,10 @@ class BenchConfig:
                 f"servo must be a LoadServo or None, got {type(self.servo).__name__}"
             )
 
-    def sensors(self) -> SensorConfig:
-        """What the controller measures: quantized angles, pseudo-differential velocities."""
-        return SensorConfig(
-            encoder_bits=self.encoder_bits,
-            velocity="pseudo",
-            velocity_cutoff_Hz=self.velocity_cutoff_Hz,
-        )
-
     @property
     def resolution(self) -> float:
         """Angle per encoder count [rad]."""
-        return self.sensors().resolution
+        return SensorConfig(encoder_bits=self.encoder_bits).resolution
 
     def replace(self, **changes: Any) -> BenchConfig:
         """A copy with ``changes`` (validated)."""
@@ -130,12 +117,6 @@ class BenchConfig:
         d = asdict(self)
         d["servo"] = None if self.servo is None else asdict(self.servo)
         return d
-
-
-def quantize_angle(theta: Any, bits: int) -> np.ndarray:
-    """Encoder reading of ``theta`` [rad]: the nearest multiple of ``2 pi / 2**bits``."""
-    q = 2.0 * math.pi / 2.0**bits
-    return q * np.round(np.asarray(theta, dtype=float) / q)
 
 
 def _noise(rng: np.random.Generator, sigma: float, n: int) -> np.ndarray | None:
@@ -197,7 +178,7 @@ def run_bench(
         duration,
         servo=config.servo,
         d_L=d_L,
-        sensors=config.sensors(),
+        sensors=design.sensors(config.encoder_bits),
         delay=config.delay,
         T_M_noise=_noise(rng_motor, config.motor_torque_noise_Nm, n),
         x0=x0,

@@ -40,16 +40,21 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import ClassVar, cast
+from typing import TYPE_CHECKING, ClassVar, cast
 
-import control
 import numpy as np
 
 from twoinertia._jit import kernel
+from twoinertia.discretize import N_COEF as TF2_COEF
 from twoinertia.discretize import to_control, tustin
-from twoinertia.params import ParameterError, check_finite, check_nonnegative, check_positive
+from twoinertia.errors import ParameterError
+from twoinertia.params import check_finite, check_nonnegative, check_positive
+
+if TYPE_CHECKING:  # pragma: no cover
+    import control
 
 __all__ = [
+    "Layout",
     "PGain",
     "PI",
     "PID",
@@ -85,8 +90,11 @@ def tf2_step(coef: np.ndarray, state: np.ndarray, u: float) -> float:
     float
         Output at ``t_k``.
     """
+    # The order of the additions is scipy.signal.lfilter's (direct form II
+    # transposed), so `_TF2Block.simulate` filters whole signals with lfilter
+    # and gets the per-sample results bit for bit.
     y = coef[0] * u + state[0]
-    state[0] = coef[1] * u - coef[3] * y + state[1]
+    state[0] = state[1] + coef[1] * u - coef[3] * y
     state[1] = coef[2] * u - coef[4] * y
     return y
 
@@ -176,6 +184,57 @@ def pid_step(coef: np.ndarray, state: np.ndarray, e: float, freeze: int) -> floa
     return _integrate_clamped(coef[1], coef[2], coef[3], state[0:2], e, coef[0] * e + d, freeze)
 
 
+# --------------------------------------------------------------------------- layout
+
+
+class Layout:
+    """Named, contiguous slices of a flat array, computed once from the parts' sizes.
+
+    A composite block (the Fig. 7 controller) concatenates its parts'
+    coefficient arrays (and states) in a fixed order; `Layout` turns the
+    ordered ``(name, size)`` list into offsets, so no offset is kept by hand.
+
+    Parameters
+    ----------
+    parts : sequence of (str, int)
+        Part names (unique) and their sizes (>= 0), in storage order.
+    """
+
+    def __init__(self, parts: Sequence[tuple[str, int]]) -> None:
+        self._slices: dict[str, slice] = {}
+        start = 0
+        for name, size in parts:
+            if name in self._slices or int(size) < 0:
+                raise ParameterError(f"layout part {name!r} repeated or of negative size {size}")
+            self._slices[name] = slice(start, start + int(size))
+            start += int(size)
+        self.size = start
+
+    def __getitem__(self, name: str) -> slice:
+        return self._slices[name]
+
+    def offset(self, name: str) -> int:
+        """First index of part ``name``."""
+        return int(self._slices[name].start)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Part names in storage order."""
+        return tuple(self._slices)
+
+    def pack(self, parts: dict[str, np.ndarray | Sequence[float]]) -> np.ndarray:
+        """Concatenate ``parts`` (one array per name, of its size) into one float64 array."""
+        out = np.zeros(self.size)
+        for name, sl in self._slices.items():
+            a = np.asarray(parts[name], dtype=np.float64).ravel()
+            if a.size != sl.stop - sl.start:
+                raise ParameterError(
+                    f"layout part {name!r} needs {sl.stop - sl.start} values, got {a.size}"
+                )
+            out[sl] = a
+        return out
+
+
 # --------------------------------------------------------------------------- validation
 
 
@@ -219,24 +278,31 @@ def _check_state(state: np.ndarray, n: int) -> None:
 class _TF2Block:
     """Shared API of blocks that run `tf2_step`; subclasses set ``dt`` and ``coef``."""
 
-    n_state: ClassVar[int] = 2
+    N_COEF: ClassVar[int] = TF2_COEF
+    N_STATE: ClassVar[int] = 2
     dt: float
     coef: np.ndarray
 
     def initial_state(self) -> np.ndarray:
         """Zero state, shape ``(2,)``."""
-        return np.zeros(self.n_state)
+        return np.zeros(self.N_STATE)
 
     def step(self, state: np.ndarray, u: float) -> float:
         """Return the output at ``t_k`` for input ``u`` and advance ``state`` in place."""
-        _check_state(state, self.n_state)
+        _check_state(state, self.N_STATE)
         return tf2_step(self.coef, state, float(u))
 
     def simulate(self, u: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Response to the input sequence ``u`` from the zero state."""
+        """Response to the input sequence ``u`` from the zero state.
+
+        Computed by `scipy.signal.lfilter` with the block's coefficients, which
+        gives exactly (bit for bit) what `tf2_step` gives sample by sample.
+        """
+        from scipy import signal
+
         u = np.asarray(u, dtype=np.float64)
-        state = self.initial_state()
-        return np.array([tf2_step(self.coef, state, uk) for uk in u])
+        c = self.coef
+        return np.asarray(signal.lfilter(c[:3], np.array([1.0, c[3], c[4]]), u))
 
     def to_control(self) -> control.TransferFunction:
         """The block as a python-control discrete transfer function with period ``dt``."""
@@ -392,7 +458,8 @@ class PGain:
     """
 
     K_p: float
-    n_state: ClassVar[int] = 0
+    N_COEF: ClassVar[int] = 1
+    N_STATE: ClassVar[int] = 0
     coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -420,9 +487,9 @@ class PGain:
 
 
 class _ClampedBlock:
-    """Shared API of PI and PID; subclasses set ``dt``, ``coef``, ``n_state`` and ``_kernel``."""
+    """Shared API of PI and PID; subclasses set ``dt``, ``coef``, ``N_STATE`` and ``_kernel``."""
 
-    n_state: ClassVar[int]
+    N_STATE: ClassVar[int]
     dt: float
     coef: np.ndarray
 
@@ -432,7 +499,7 @@ class _ClampedBlock:
 
     def initial_state(self) -> np.ndarray:
         """Zero state (see the module docstring for the layout)."""
-        return np.zeros(self.n_state)
+        return np.zeros(self.N_STATE)
 
     def step(self, state: np.ndarray, e: float, freeze: int = 0) -> float:
         """Return the clamped output at ``t_k`` for error ``e``; advance ``state`` in place.
@@ -440,7 +507,7 @@ class _ClampedBlock:
         ``freeze`` is +1 / -1 while a downstream saturation sits at its upper /
         lower limit, else 0.
         """
-        _check_state(state, self.n_state)
+        _check_state(state, self.N_STATE)
         return self._kernel(self.coef, state, float(e), int(np.sign(freeze)))
 
     def simulate(
@@ -495,7 +562,8 @@ class PI(_ClampedBlock):
     dt: float
     u_min: float = -math.inf
     u_max: float = math.inf
-    n_state: ClassVar[int] = 2
+    N_COEF: ClassVar[int] = 4
+    N_STATE: ClassVar[int] = 2
     coef: np.ndarray = field(init=False, repr=False, compare=False)
     _kernel = staticmethod(pi_step)
 
@@ -551,7 +619,8 @@ class PID(_ClampedBlock):
     tau_d: float | None = None
     u_min: float = -math.inf
     u_max: float = math.inf
-    n_state: ClassVar[int] = 4
+    N_COEF: ClassVar[int] = 9
+    N_STATE: ClassVar[int] = 4
     coef: np.ndarray = field(init=False, repr=False, compare=False)
     _kernel = staticmethod(pid_step)
 

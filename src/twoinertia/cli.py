@@ -81,16 +81,12 @@ def _cmd_design(args: argparse.Namespace) -> int:
     from twoinertia.analysis import loop_report
     from twoinertia.compensation import PAPER_SIGMOID, SigmoidModel
     from twoinertia.design import design_controller
-    from twoinertia.sensors import SensorConfig
+    from twoinertia.sensors import VelocityEstimator
 
     params = _params(args.params)
-    sensors = (
-        None
-        if args.velocity == "ideal"
-        else SensorConfig(velocity=args.velocity, velocity_cutoff_Hz=args.velocity_cutoff_Hz)
-    )
-    design = design_controller(params, delay=not args.no_delay, sensors=sensors, force=args.force)
-    rep = loop_report(design, params, delay=not args.no_delay, sensors=sensors)
+    velocity = VelocityEstimator(args.velocity, args.velocity_cutoff_Hz)
+    design = design_controller(params, delay=not args.no_delay, velocity=velocity, force=args.force)
+    rep = loop_report(design, params, delay=not args.no_delay, sensors=design.sensors())
     sig = SigmoidModel.tuned(params.eps, args.sigmoid_a)
     out = {
         "params": params.to_dict(),

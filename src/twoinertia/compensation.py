@@ -35,14 +35,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numba
 import numpy as np
-from scipy import optimize
 
-from twoinertia.params import ParameterError, check_nonnegative, check_positive
+from twoinertia.errors import ParameterError
+from twoinertia.params import check_nonnegative, check_positive
 
 __all__ = [
+    "BacklashCompensation",
     "COMP_INVERSE_DEAD_ZONE",
     "COMP_NONE",
     "COMP_SIGMOID",
@@ -375,6 +377,8 @@ def tune_K_sig(eps: float, a: float) -> float:
             return -eps
         return tangent_intercept_scalar(K_sig, a) - eps
 
+    from scipy import optimize
+
     width = 2.0 * eps
     while residual(k_lo + width) <= 0.0:
         width *= 2.0
@@ -452,3 +456,58 @@ class SigmoidModel:
 
 PAPER_SIGMOID = SigmoidModel(K_sig=0.050, a=5000.0)
 """The paper's values (Section VI): ``K_sig = 0.050``, ``a = 5000``."""
+
+
+@dataclass(frozen=True)
+class BacklashCompensation:
+    """The inverse backlash model of the joint-torque feed-forward (Fig. 7), as a block.
+
+    Parameters
+    ----------
+    kind : {'none', 'inverse_dead_zone', 'sigmoid'}
+        Identity, the inverse dead zone (Section III-B) or the smoothed
+        inverse ``zeta'`` of eq. (5) (Section VI).
+    eps : float
+        Dead-zone half-width of the inverse dead zone [rad], >= 0.
+    K_sig, a : float
+        Sigmoid parameters of eq. (4) [rad, 1/rad]; with ``kind='sigmoid'``
+        ``K_sig a > 4`` is required.
+
+    Notes
+    -----
+    ``coef = [code, eps, K_sig, a]`` is what the compiled controller reads
+    (`compensate_scalar`); memoryless, no state.
+    """
+
+    kind: str = "none"
+    eps: float = 0.0
+    K_sig: float = PAPER_SIGMOID.K_sig
+    a: float = PAPER_SIGMOID.a
+    N_COEF: ClassVar[int] = 4
+    N_STATE: ClassVar[int] = 0
+
+    def __post_init__(self) -> None:
+        code = compensation_code(self.kind)
+        check_nonnegative("eps", self.eps, "rad")
+        if self.kind == "sigmoid":
+            _check_sigmoid(self.K_sig, self.a)
+        else:
+            check_positive("K_sig", self.K_sig)
+            check_positive("a", self.a, "1/rad")
+        c = np.array([float(code), float(self.eps), float(self.K_sig), float(self.a)])
+        c.flags.writeable = False
+        object.__setattr__(self, "_coef", c)
+
+    @property
+    def coef(self) -> np.ndarray:
+        """``[code, eps, K_sig, a]`` (read-only)."""
+        return self._coef  # type: ignore[attr-defined,no-any-return]
+
+    def apply(self, x: ArrayLike) -> ArrayLike:
+        """The compensated value of ``x`` [rad] (float or array)."""
+        if self.kind == "inverse_dead_zone":
+            return inverse_dead_zone(x, self.eps)
+        if self.kind == "sigmoid":
+            return smoothed_inverse(x, self.K_sig, self.a)
+        arr = np.asarray(x, dtype=np.float64)
+        return float(arr) if arr.ndim == 0 else arr.copy()

@@ -1,4 +1,4 @@
-"""The joint-torque controller of Fig. 7 (and its load-side torque mode).
+"""The joint-torque controller of Fig. 7 (and its load-side torque mode), composed of its blocks.
 
 One sample ``k`` of `controller_step` (inputs at ``t_k``; ``T_M_prev`` is the
 motor torque applied over ``[t_{k-1}, t_k)``)::
@@ -8,7 +8,7 @@ motor torque applied over ``[t_{k-1}, t_k)``)::
     d_L_hat  = LDOB(T_s_hat + T_Lm, omega_L)           load disturbance (T_Lm known)
     T_s_ref  = T_ref                 (joint-torque control, JTC)
              = T_ref + d_L_hat       (load-side torque control, LTC: T_ref is T_L*)
-    dw_ff    = PD[ comp(T_s_ref / K_n) ]                FF: 1/K, inverse model, s/(tau_p s+1)
+    dw_ff    = PD[ comp(inv_K T_s_ref) ]                FF: 1/K, inverse model, s/(tau_p s+1)
     dw_fb    = PI(T_s_ref - T_s_hat)                    FB: pole placement on K/s
     omega_M* = dw_ff + dw_fb + omega_L                  eq. (3)
     T_M      = sat( C_P (omega_M* - omega_M) + Q_FF (J_Mn s + D_Mn) omega_M* + d_M_hat )
@@ -18,107 +18,182 @@ the load apart from the (known) load-side servo command, so LTC makes
 ``T_s - d_L`` follow ``T_ref``. Anti-windup: when ``T_M`` saturates, the torque
 PI stops integrating in that direction (``freeze``); the observers see the
 torque actually applied, so they do not wind up.
+
+Composition
+-----------
+`ControllerDesign` holds the block objects of Fig. 7 (`ControllerDesign.blocks`):
+
+===========  ==========================================  ================================
+name         block                                       in Fig. 7
+===========  ==========================================  ================================
+``C_P``      `PGain` ``J_Mn 2 pi f_vel``                 drive-side velocity P
+``Q_FF``     `DiscreteTF` ``(J_Mn s + D_Mn)/(s/w_ff+1)`` velocity feed-forward
+``DOB``      `TorqueObserver` (J_Mn, D_Mn, f_dob)        disturbance observer
+``RFOB``     `TorqueObserver` (J_Mn, D_Mn, f_rfob)       reaction force observer
+``LDOB``     `TorqueObserver` (J_Ln, D_Ln, f_ldob)       load-side disturbance observer
+``PD``       `PseudoDifferential` (f_pd)                 ``s/(tau_p s + 1)`` of the FF
+``PI``       `PI` (pole placement on ``K_n/s``)          joint-torque feedback
+``inv_K``    `PGain` ``1/K_n``                           torque -> torsion angle
+``comp``     `BacklashCompensation`                      inverse backlash model
+``velocity`` `VelocityEstimator`                         omega from the encoder angles
+===========  ==========================================  ================================
+
+The coefficient vector `ControllerDesign.coef` that the compiled step reads is
+the concatenation of the blocks' own coefficient arrays in the order of
+`COEF`, followed by the switches ``options = [ff_on, fb_on, ltc, T_max]``;
+the state vector follows `STATE`. Both layouts are computed once from the
+blocks' sizes (`twoinertia.blocks.Layout`). The velocity estimator is not part
+of `controller_step` (which takes velocities); the real-time API and the bench
+run it before the step.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
 
 from twoinertia._jit import kernel
-from twoinertia.blocks import pi_step, tf2_step
+from twoinertia.blocks import PI, DiscreteTF, Layout, PGain, PseudoDifferential, pi_step, tf2_step
 from twoinertia.compensation import (
     PAPER_SIGMOID,
+    BacklashCompensation,
     compensate_scalar,
-    compensation_code,
     tune_K_sig,
 )
-from twoinertia.discretize import tustin
+from twoinertia.errors import ParameterError
 from twoinertia.observers import TorqueObserver, observer_step
-from twoinertia.params import ParameterError, PlantParams, check_positive
+from twoinertia.params import PlantParams, check_positive
+from twoinertia.sensors import SensorConfig, VelocityEstimator
 
-__all__ = [
-    "ControllerDesign",
-    "controller_step",
-    "STATE_SIZE",
-    "OUT",
-]
+__all__ = ["BLOCK_SIGNALS", "COEF", "OUT", "STATE", "ControllerDesign", "controller_step"]
 
-# Coefficient layout.
-C_KP = 0
-C_QFF = 1  # 5: Q_FF (J_Mn s + D_Mn)
-C_DOB = 6  # 10
-C_RFOB = 16  # 10
-C_LDOB = 26  # 10
-C_PD = 36  # 5: pseudo-differential of the FF
-C_PI = 41  # 4: torque PI
-C_INV_K = 45
-C_COMP = 46  # code, eps, K_sig, a
-C_FF_ON = 50
-C_FB_ON = 51
-C_LTC = 52
-C_TMAX = 53
-N_COEF = 54
+_N_OPTIONS = 4  # [ff_on, fb_on, ltc, T_max]
 
-# State layout: dynamic part first (the linearisation probes it), then outputs.
-S_QFF = 0
-S_DOB = 2
-S_RFOB = 6
-S_LDOB = 10
-S_PD = 14
-S_PI = 16
-S_TM_PREV = 18
-N_DYN = 19
-S_FREEZE = 19
-S_T_S_HAT, S_D_L_HAT, S_D_M_HAT, S_W_REF, S_DW_FF, S_DW_FB, S_T_S_REF = range(20, 27)
-OUT = {  # name -> state slot holding the latest value
-    "T_s_hat": S_T_S_HAT,
-    "d_L_hat": S_D_L_HAT,
-    "d_M_hat": S_D_M_HAT,
-    "omega_M_ref": S_W_REF,
-    "dw_ff": S_DW_FF,
-    "dw_fb": S_DW_FB,
-    "T_s_ref": S_T_S_REF,
-}
-STATE_SIZE = 27
+COEF = Layout(
+    [
+        ("C_P", PGain.N_COEF),
+        ("Q_FF", DiscreteTF.N_COEF),
+        ("DOB", TorqueObserver.N_COEF),
+        ("RFOB", TorqueObserver.N_COEF),
+        ("LDOB", TorqueObserver.N_COEF),
+        ("PD", PseudoDifferential.N_COEF),
+        ("PI", PI.N_COEF),
+        ("inv_K", PGain.N_COEF),
+        ("comp", BacklashCompensation.N_COEF),
+        ("options", _N_OPTIONS),
+    ]
+)
+"""Coefficient layout of `controller_step`: the blocks' arrays, concatenated."""
+
+# The registers after the blocks' states: the first belongs to the linear dynamics
+# (the analysis probes everything before "freeze"), the rest are latest outputs.
+_OUTPUTS = ("T_s_hat", "d_L_hat", "d_M_hat", "omega_M_ref", "dw_ff", "dw_fb", "T_s_ref")
+STATE = Layout(
+    [
+        ("Q_FF", DiscreteTF.N_STATE),
+        ("DOB", TorqueObserver.N_STATE),
+        ("RFOB", TorqueObserver.N_STATE),
+        ("LDOB", TorqueObserver.N_STATE),
+        ("PD", PseudoDifferential.N_STATE),
+        ("PI", PI.N_STATE),
+        ("T_M_prev", 1),
+        ("freeze", 1),
+        *((name, 1) for name in _OUTPUTS),
+    ]
+)
+"""State layout of `controller_step`: the blocks' states, then the registers."""
+
+N_DYN = STATE.offset("freeze")
+"""Length of the linear dynamic part of the state (what `twoinertia.analysis` probes)."""
+STATE_SIZE = STATE.size
+OUT = {name: STATE.offset(name) for name in _OUTPUTS}
+"""Signal name -> state slot holding its latest value."""
+
+# Offsets as module constants: numba compiles module-level ints as constants.
+_C_P = COEF.offset("C_P")
+_C_QFF = COEF.offset("Q_FF")
+_C_DOB = COEF.offset("DOB")
+_C_RFOB = COEF.offset("RFOB")
+_C_LDOB = COEF.offset("LDOB")
+_C_PD = COEF.offset("PD")
+_C_PI = COEF.offset("PI")
+_C_INV_K = COEF.offset("inv_K")
+_C_COMP = COEF.offset("comp")
+_C_OPT = COEF.offset("options")
+_N_TF2 = DiscreteTF.N_COEF
+_N_OBS = TorqueObserver.N_COEF
+_N_PI = PI.N_COEF
+_S_QFF = STATE.offset("Q_FF")
+_S_DOB = STATE.offset("DOB")
+_S_RFOB = STATE.offset("RFOB")
+_S_LDOB = STATE.offset("LDOB")
+_S_PD = STATE.offset("PD")
+_S_PI = STATE.offset("PI")
+_NS_TF2 = DiscreteTF.N_STATE
+_NS_OBS = TorqueObserver.N_STATE
+_NS_PI = PI.N_STATE
+_S_TM_PREV = STATE.offset("T_M_prev")
+_S_FREEZE = STATE.offset("freeze")
+_S_T_S_HAT = OUT["T_s_hat"]
+_S_D_L_HAT = OUT["d_L_hat"]
+_S_D_M_HAT = OUT["d_M_hat"]
+_S_W_REF = OUT["omega_M_ref"]
+_S_DW_FF = OUT["dw_ff"]
+_S_DW_FB = OUT["dw_fb"]
+_S_T_S_REF = OUT["T_s_ref"]
 
 
 @kernel
 def controller_step(coef, state, omega_M, omega_L, T_ref, T_Lm):
-    """One sample of the Fig. 7 controller; returns the motor torque T_M [N m]."""
-    T_prev = state[S_TM_PREV]
-    d_M = observer_step(coef[C_DOB : C_DOB + 10], state[S_DOB : S_DOB + 4], T_prev, omega_M)
-    T_s_hat = observer_step(coef[C_RFOB : C_RFOB + 10], state[S_RFOB : S_RFOB + 4], T_prev, omega_M)
+    """One sample of the Fig. 7 controller; returns the motor torque T_M [N m].
+
+    ``coef`` and ``state`` follow `COEF` and `STATE`; ``state`` is updated in place.
+    """
+    T_prev = state[_S_TM_PREV]
+    d_M = observer_step(
+        coef[_C_DOB : _C_DOB + _N_OBS], state[_S_DOB : _S_DOB + _NS_OBS], T_prev, omega_M
+    )
+    T_s_hat = observer_step(
+        coef[_C_RFOB : _C_RFOB + _N_OBS], state[_S_RFOB : _S_RFOB + _NS_OBS], T_prev, omega_M
+    )
     d_L = observer_step(
-        coef[C_LDOB : C_LDOB + 10], state[S_LDOB : S_LDOB + 4], T_s_hat + T_Lm, omega_L
+        coef[_C_LDOB : _C_LDOB + _N_OBS],
+        state[_S_LDOB : _S_LDOB + _NS_OBS],
+        T_s_hat + T_Lm,
+        omega_L,
     )
-    T_s_ref = T_ref + d_L if coef[C_LTC] != 0.0 else T_ref
+    ff_on, fb_on, ltc, T_max = (
+        coef[_C_OPT],
+        coef[_C_OPT + 1],
+        coef[_C_OPT + 2],
+        coef[_C_OPT + 3],
+    )
+    T_s_ref = T_ref + d_L if ltc != 0.0 else T_ref
     x = compensate_scalar(
-        int(coef[C_COMP]),
-        T_s_ref * coef[C_INV_K],
-        coef[C_COMP + 1],
-        coef[C_COMP + 2],
-        coef[C_COMP + 3],
+        int(coef[_C_COMP]),
+        T_s_ref * coef[_C_INV_K],
+        coef[_C_COMP + 1],
+        coef[_C_COMP + 2],
+        coef[_C_COMP + 3],
     )
-    dw_ff = tf2_step(coef[C_PD : C_PD + 5], state[S_PD : S_PD + 2], x) * coef[C_FF_ON]
+    dw_ff = tf2_step(coef[_C_PD : _C_PD + _N_TF2], state[_S_PD : _S_PD + _NS_TF2], x) * ff_on
     dw_fb = 0.0
-    if coef[C_FB_ON] != 0.0:
+    if fb_on != 0.0:
         dw_fb = pi_step(
-            coef[C_PI : C_PI + 4],
-            state[S_PI : S_PI + 2],
+            coef[_C_PI : _C_PI + _N_PI],
+            state[_S_PI : _S_PI + _NS_PI],
             T_s_ref - T_s_hat,
-            int(state[S_FREEZE]),
+            int(state[_S_FREEZE]),
         )
     w_ref = dw_ff + dw_fb + omega_L
     T_M = (
-        coef[C_KP] * (w_ref - omega_M)
-        + tf2_step(coef[C_QFF : C_QFF + 5], state[S_QFF : S_QFF + 2], w_ref)
+        coef[_C_P] * (w_ref - omega_M)
+        + tf2_step(coef[_C_QFF : _C_QFF + _N_TF2], state[_S_QFF : _S_QFF + _NS_TF2], w_ref)
         + d_M
     )
-    T_max = coef[C_TMAX]
     freeze = 0.0
     if T_M > T_max:
         T_M = T_max
@@ -126,25 +201,39 @@ def controller_step(coef, state, omega_M, omega_L, T_ref, T_Lm):
     elif T_M < -T_max:
         T_M = -T_max
         freeze = -1.0
-    state[S_FREEZE] = freeze
-    state[S_TM_PREV] = T_M
-    state[S_T_S_HAT] = T_s_hat
-    state[S_D_L_HAT] = d_L
-    state[S_D_M_HAT] = d_M
-    state[S_W_REF] = w_ref
-    state[S_DW_FF] = dw_ff
-    state[S_DW_FB] = dw_fb
-    state[S_T_S_REF] = T_s_ref
+    state[_S_FREEZE] = freeze
+    state[_S_TM_PREV] = T_M
+    state[_S_T_S_HAT] = T_s_hat
+    state[_S_D_L_HAT] = d_L
+    state[_S_D_M_HAT] = d_M
+    state[_S_W_REF] = w_ref
+    state[_S_DW_FF] = dw_ff
+    state[_S_DW_FB] = dw_fb
+    state[_S_T_S_REF] = T_s_ref
     return T_M
 
 
-_COMPENSATIONS = ("none", "inverse_dead_zone", "sigmoid")
+BLOCK_SIGNALS: dict[str, tuple[list[str], list[str]]] = {
+    "C_P": (["omega_M_err"], ["T_P"]),
+    "Q_FF": (["omega_M_ref"], ["T_ff"]),
+    "DOB": (["T_M", "omega_M"], ["d_M_hat"]),
+    "RFOB": (["T_M", "omega_M"], ["T_s_hat"]),
+    "LDOB": (["T_s_hat_plus_T_Lm", "omega_L"], ["d_L_hat"]),
+    "PD": (["theta_ff"], ["dw_ff"]),
+    "PI": (["T_s_err"], ["dw_fb"]),
+    "inv_K": (["T_s_ref"], ["dtheta_ref"]),
+    "velocity": (["theta"], ["omega_hat"]),
+}
+"""Input and output names of each linear block (Fig. 7) in `ControllerDesign.to_control`."""
+_NEEDS_DT = ("C_P", "inv_K", "velocity")  # blocks that do not know dt themselves
+
 _MODES = ("jtc", "ltc")
+_CUTOFFS = ("f_dob_Hz", "f_rfob_Hz", "f_ldob_Hz", "f_ff_Hz", "f_pd_Hz", "f_torque_Hz")
 
 
 @dataclass(frozen=True)
 class ControllerDesign:
-    """Every gain and option of the Fig. 7 controller (immutable).
+    """Every gain and option of the Fig. 7 controller (immutable), and its blocks.
 
     Build it with `twoinertia.design.design_controller`, which picks the
     bandwidths; construct it directly to set everything by hand.
@@ -178,6 +267,17 @@ class ControllerDesign:
         Joint-torque control, or load-side torque control (LDOB fed back).
     T_max : float
         Motor torque limit [N m] (inf = none).
+    velocity : VelocityEstimator
+        How the deployed controller (`twoinertia.realtime`, the simulated
+        bench) gets omega_M, omega_L from the encoder angles; default the
+        pseudo-differential at `twoinertia.sensors.DEFAULT_VELOCITY_CUTOFF_HZ`.
+
+    Attributes
+    ----------
+    blocks : dict of str to block
+        The blocks of Fig. 7 (module docstring), built from the settings.
+    coef : ndarray
+        The coefficient vector of `controller_step` (layout `COEF`), read-only.
     """
 
     nominal: PlantParams = field(default_factory=PlantParams)
@@ -196,43 +296,63 @@ class ControllerDesign:
     feedback: bool = True
     mode: str = "jtc"
     T_max: float = math.inf
+    velocity: VelocityEstimator = field(default_factory=VelocityEstimator)
+    blocks: dict[str, Any] = field(init=False, repr=False, compare=False)
     coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.nominal, PlantParams):
-            raise ParameterError("nominal must be a PlantParams")
-        dt = check_positive("dt", self.dt, "s")
-        nyq = 0.5 / dt
-        for name in (
-            "f_vel_Hz",
-            "f_dob_Hz",
-            "f_rfob_Hz",
-            "f_ldob_Hz",
-            "f_ff_Hz",
-            "f_pd_Hz",
-            "f_torque_Hz",
-        ):
-            f = check_positive(name, getattr(self, name), "Hz")
-            if name != "f_vel_Hz" and f >= nyq:
-                raise ParameterError(
-                    f"{name} = {f} Hz must be below the Nyquist frequency {nyq:g} Hz"
-                )
-        if self.compensation not in _COMPENSATIONS:
             raise ParameterError(
-                f"compensation must be one of {list(_COMPENSATIONS)}, got {self.compensation!r}"
+                f"nominal must be a PlantParams, got {type(self.nominal).__name__}"
             )
+        if not isinstance(self.velocity, VelocityEstimator):
+            raise ParameterError(
+                "velocity must be a twoinertia.sensors.VelocityEstimator, got "
+                f"{type(self.velocity).__name__} {self.velocity!r}"
+            )
+        dt = check_positive("dt", self.dt, "s")
+        check_positive("f_vel_Hz", self.f_vel_Hz, "Hz")
+        nyq = 0.5 / dt
+        for name in _CUTOFFS:
+            f = check_positive(name, getattr(self, name), "Hz")
+            if f >= nyq:
+                raise ParameterError(
+                    f"{name} = {f} Hz must be below the Nyquist frequency {nyq:g} Hz; lower it"
+                )
         if self.mode not in _MODES:
             raise ParameterError(f"mode must be 'jtc' or 'ltc', got {self.mode!r}")
-        check_positive("K_sig", self.K_sig)
-        check_positive("a", self.a, "1/rad")
-        if self.compensation == "sigmoid" and self.K_sig * self.a <= 4.0:
-            raise ParameterError(
-                f"sigmoid: K_sig * a = {self.K_sig * self.a:g} must exceed 4 (the slope of "
-                "zeta never reaches 1 otherwise); raise K_sig or a"
-            )
         if not (isinstance(self.T_max, (int, float)) and self.T_max > 0):
             raise ParameterError(f"T_max must be > 0 N m (inf for no limit), got {self.T_max!r}")
-        object.__setattr__(self, "coef", self._coefficients())
+        blocks = self._blocks()
+        parts = {name: blocks[name].coef for name in COEF.names if name in blocks}
+        parts["options"] = np.array(
+            [
+                1.0 if self.feedforward else 0.0,
+                1.0 if self.feedback else 0.0,
+                1.0 if self.mode == "ltc" else 0.0,
+                self.T_max,
+            ]
+        )
+        coef = COEF.pack(parts)
+        coef.flags.writeable = False
+        object.__setattr__(self, "blocks", blocks)
+        object.__setattr__(self, "coef", coef)
+
+    def _blocks(self) -> dict[str, Any]:
+        n, dt = self.nominal, self.dt
+        pi = self.torque_pi
+        return {
+            "C_P": PGain(self.K_P),
+            "Q_FF": DiscreteTF((n.J_M, n.D_M), (1.0 / (2.0 * math.pi * self.f_ff_Hz), 1.0), dt),
+            "DOB": TorqueObserver(n.J_M, n.D_M, self.f_dob_Hz, dt, "DOB"),
+            "RFOB": TorqueObserver(n.J_M, n.D_M, self.f_rfob_Hz, dt, "RFOB"),
+            "LDOB": TorqueObserver(n.J_L, n.D_L, self.f_ldob_Hz, dt, "LDOB"),
+            "PD": PseudoDifferential(dt, cutoff_Hz=self.f_pd_Hz),
+            "PI": PI(pi["K_p"], pi["K_i"], dt),
+            "inv_K": PGain(1.0 / n.K),
+            "comp": BacklashCompensation(self.compensation, n.eps, self.K_sig, self.a),
+            "velocity": self.velocity,
+        }
 
     # Derived gains -----------------------------------------------------------------
     @property
@@ -253,38 +373,37 @@ class ControllerDesign:
     @property
     def tau_p(self) -> float:
         """Pseudo-differential time constant [s]."""
-        return 1.0 / (2.0 * math.pi * self.f_pd_Hz)
+        return float(self.blocks["PD"].tau_p)
 
     def observers(self) -> dict[str, TorqueObserver]:
-        """The DOB, RFOB and LDOB designs."""
-        n = self.nominal
-        return {
-            "DOB": TorqueObserver(n.J_M, n.D_M, self.f_dob_Hz, self.dt, "DOB"),
-            "RFOB": TorqueObserver(n.J_M, n.D_M, self.f_rfob_Hz, self.dt, "RFOB"),
-            "LDOB": TorqueObserver(n.J_L, n.D_L, self.f_ldob_Hz, self.dt, "LDOB"),
-        }
+        """The DOB, RFOB and LDOB blocks."""
+        return {k: self.blocks[k] for k in ("DOB", "RFOB", "LDOB")}
 
-    def _coefficients(self) -> np.ndarray:
-        n = self.nominal
-        c = np.zeros(N_COEF)
-        c[C_KP] = self.K_P
-        tau_ff = 1.0 / (2.0 * math.pi * self.f_ff_Hz)
-        c[C_QFF : C_QFF + 5] = tustin([n.J_M, n.D_M], [tau_ff, 1.0], self.dt)
-        obs = self.observers()
-        c[C_DOB : C_DOB + 10] = obs["DOB"].coef
-        c[C_RFOB : C_RFOB + 10] = obs["RFOB"].coef
-        c[C_LDOB : C_LDOB + 10] = obs["LDOB"].coef
-        c[C_PD : C_PD + 5] = tustin([1.0, 0.0], [self.tau_p, 1.0], self.dt)
-        pi = self.torque_pi
-        c[C_PI : C_PI + 4] = [pi["K_p"], pi["K_i"] * self.dt / 2.0, -math.inf, math.inf]
-        c[C_INV_K] = 1.0 / n.K
-        c[C_COMP : C_COMP + 4] = [compensation_code(self.compensation), n.eps, self.K_sig, self.a]
-        c[C_FF_ON] = 1.0 if self.feedforward else 0.0
-        c[C_FB_ON] = 1.0 if self.feedback else 0.0
-        c[C_LTC] = 1.0 if self.mode == "ltc" else 0.0
-        c[C_TMAX] = self.T_max
-        c.flags.writeable = False
-        return c
+    def sensors(self, encoder_bits: int | None = None) -> SensorConfig:
+        """What the deployed controller computes from ``encoder_bits`` encoders (its estimator)."""
+        return SensorConfig(
+            encoder_bits=encoder_bits,
+            velocity=self.velocity.method,
+            velocity_cutoff_Hz=self.velocity.cutoff_Hz,
+        )
+
+    def to_control(self) -> dict[str, Any]:
+        """Each linear block as a discrete python-control system (``dt``) with named signals.
+
+        Keys are the block names of the module docstring (all but ``comp``, the
+        memoryless nonlinearity, and ``velocity`` when it is 'ideal'); the
+        signal names are those of Fig. 7 (`BLOCK_SIGNALS`).
+        """
+        import control
+
+        out: dict[str, Any] = {}
+        for name, block in self.blocks.items():
+            if name == "comp" or (name == "velocity" and block.method == "ideal"):
+                continue
+            H = block.to_control(self.dt) if name in _NEEDS_DT else block.to_control()
+            ins, outs = BLOCK_SIGNALS[name]
+            out[name] = control.tf(H.num, H.den, self.dt, inputs=ins, outputs=outs, name=name)
+        return out
 
     def replace(self, **changes: Any) -> ControllerDesign:
         """A copy with ``changes`` (validated)."""
@@ -297,9 +416,9 @@ class ControllerDesign:
 
     def to_dict(self) -> dict[str, Any]:
         """All settings and derived gains, JSON-ready."""
-        d = asdict(self)
-        d.pop("coef", None)
+        d: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
         d["nominal"] = self.nominal.to_dict()
+        d["velocity"] = asdict(self.velocity)
         d["K_P"] = self.K_P
         d["tau_p"] = self.tau_p
         d["torque_pi"] = self.torque_pi

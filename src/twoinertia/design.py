@@ -4,9 +4,8 @@ The linear analysis uses the *implemented* controller: its compiled step is
 linear when the backlash compensation is off and the torque is not limited, so
 probing it with unit states and inputs gives its exact discrete state-space
 model (no second, hand-written model of the controller). The plant is the
-zero-order-hold discretisation (python-control ``c2d``) of the two-inertia model
-with the backlash closed (eps = 0), states ``[theta_M - theta_L, omega_M, omega_L]``
-(the rigid-body angle is not seen by the loop).
+zero-order-hold model of `twoinertia.model` with the backlash closed
+(`twoinertia.analysis`).
 
 Default bandwidths ("as high as possible considering the stability margin",
 Section IV-A): `design_controller` picks the fastest torque-PI pole in
@@ -18,8 +17,10 @@ from -1: gain margin >= 3.5 dB, phase margin >= 19 deg), with the one-sample
 computation delay of the bench included. The LDOB cutoff is then the highest
 of 50, 40, ... 5 Hz for which the load-side torque control loop meets the same
 rule (Table I, ideal velocities: 25 Hz; at 50 Hz that loop has Ms of about
-8; with the bench's 500 Hz pseudo-differential velocities: 10 Hz). Pass the
-controller's velocity estimation as ``sensors`` to design for it. A candidate
+8; with the bench's 500 Hz pseudo-differential velocities: 10 Hz). The loop is
+analysed with the design's own velocity estimation from the encoder angles
+(`ControllerDesign.velocity`; ``VelocityEstimator('ideal')`` for the paper's
+Section IV with ideal velocities). A candidate
 whose LTC loop cannot meet the rule with any of these cutoffs is passed over
 for the next slower one, so every design serves both modes.
 
@@ -55,9 +56,8 @@ from twoinertia.errors import DesignError
 from twoinertia.params import PlantParams
 from twoinertia.sensors import SensorConfig
 
-__all__ = ["DEFAULT_SENSORS", "MAX_MS", "check_design", "design_controller"]
+__all__ = ["MAX_MS", "check_design", "design_controller"]
 
-DEFAULT_SENSORS = SensorConfig(velocity="pseudo", velocity_cutoff_Hz=500.0)
 MAX_MS = 3.0  # sensitivity peak: guarantees GM >= 3.5 dB and PM >= 19 deg (disk)
 
 
@@ -113,7 +113,6 @@ def design_controller(
     f_vel_Hz: float | None = None,
     dob_ratio: float = 2.0,
     delay: bool = True,
-    sensors: SensorConfig | None = DEFAULT_SENSORS,
     force: bool = False,
     **options: Any,
 ) -> ControllerDesign:
@@ -131,21 +130,19 @@ def design_controller(
         DOB cutoff / velocity bandwidth when ``f_vel_Hz`` is picked.
     delay : bool
         Design for a one-sample computation delay (the bench has one).
-    sensors : SensorConfig or None
-        Velocity estimation the controller will run with; default
-        `DEFAULT_SENSORS`, the 500 Hz pseudo-differential of
-        `twoinertia.realtime.RealTimeController` and of the simulated bench
-        (None: ideal velocities, as in the paper's Section IV).
     force : bool
         Warn instead of raising on an unstable or marginal design.
     **options
-        Any other `ControllerDesign` field (f_torque_Hz, compensation, mode, ...).
+        Any other `ControllerDesign` field (f_torque_Hz, compensation, mode,
+        velocity, ...). The loop is checked with the design's velocity
+        estimator (``velocity``, default the deployed pseudo-differential;
+        ``VelocityEstimator('ideal')`` for ideal velocities, the paper's Section IV).
     """
     params = params or PlantParams()
     if f_vel_Hz is not None:
         options.setdefault("f_dob_Hz", min(f_vel_Hz * dob_ratio, 0.45 / dt))
         design = ControllerDesign(nominal=params, dt=dt, f_vel_Hz=f_vel_Hz, **options)
-        check_design(design, params, delay=delay, sensors=sensors, force=force)
+        check_design(design, params, delay=delay, sensors=design.sensors(), force=force)
         return design
     torque_grid = [options.pop("f_torque_Hz")] if "f_torque_Hz" in options else _TORQUE_GRID_HZ
     for f_t in torque_grid:  # the fastest torque loop first, then the fastest velocity loop
@@ -160,12 +157,12 @@ def design_controller(
                 f_torque_Hz=float(f_t),
                 **options,
             )
-            rep = loop_report(cand, params, delay, sensors)
+            rep = loop_report(cand, params, delay, cand.sensors())
             if not (rep.stable and rep.sensitivity_peak <= MAX_MS):
                 continue
             if "f_ldob_Hz" in options:
                 return cand
-            fitted = _fit_ldob(cand, params, delay, sensors)
+            fitted = _fit_ldob(cand, params, delay, cand.sensors())
             if fitted is not None:  # else: too little margin left for LTC, go slower
                 return fitted
     f_res = math.sqrt(params.K * (1.0 / params.J_M + 1.0 / params.J_L)) / (2.0 * math.pi)

@@ -20,12 +20,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
-from scipy import signal
 
-from twoinertia.params import ParameterError, check_positive
+from twoinertia.errors import ParameterError
+from twoinertia.params import check_positive
+
+if TYPE_CHECKING:  # pragma: no cover
+    import control
 
 __all__ = ["MAX_ORDER", "N_COEF", "to_control", "tustin"]
 
@@ -124,6 +127,8 @@ def tustin(
     coef = np.zeros(N_COEF)
     if b.size == 0:
         return coef  # the zero transfer function
+    from scipy import signal
+
     bz, az = signal.bilinear(b, a, fs=fs)
     n = az.size
     coef[:n] = bz[-n:] if bz.size >= n else np.pad(bz, (n - bz.size, 0))
@@ -157,6 +162,8 @@ def to_control(coef: Sequence[float] | np.ndarray, dt: float | bool) -> control.
         ``H(z)`` in positive powers of z, with trailing zero terms of the
         padded layout removed so no spurious pole/zero at z = 0 appears.
     """
+    import control
+
     c = np.asarray(coef, dtype=np.float64)
     if c.shape != (N_COEF,) or not np.all(np.isfinite(c)):
         raise ParameterError(

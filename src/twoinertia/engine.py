@@ -1,16 +1,38 @@
-"""Sampled-data runs of the plant under a controller.
+"""The simulation engine: one compiled loop for every run of the exact plant.
 
-`simulate_plant` drives the exact plant of `twoinertia.plant` with either a
-plain Python callable ``controller(k, t, y) -> T_M`` or a compiled built-in
-controller (`VelocityPI`, `TorqueInput`). Both paths log and advance the
-plant with the same compiled kernel, `log_and_advance`, so they produce the
-same trace for the same control law. The timing convention is the one
-documented in `twoinertia.plant`.
+`simulate_plant` drives the exact plant of `twoinertia.plant` with
+
+* a built-in compiled controller -- `TorqueInput`, `VelocityPI`,
+  `LinearController` (any discrete python-control ``StateSpace`` or
+  ``TransferFunction``, which `simulate_plant` also accepts directly) or
+  `JointTorqueControl` (the Fig. 7 controller of a
+  `twoinertia.controller.ControllerDesign` with its reference): the whole run
+  is one call of the compiled loop `_run`;
+* a plain Python callable ``controller(k, t, y) -> T_M``, called once per
+  sample between compiled steps.
+
+Both paths measure with `twoinertia.sensors.sense`, apply the command the
+same way and log and advance the plant with `log_and_advance`, so the same
+control law gives the same trace bit for bit. `simulate` is the Fig. 7 closed
+loop (`simulate_plant` with `JointTorqueControl`); the simulated bench and the
+identification experiments run through it too.
+
+One sample ``k`` (the timing convention is the one of `twoinertia.plant`):
+
+1. ``y_k`` = what the controller measures of ``x(t_k)`` (encoders, velocity estimation);
+2. ``T_Lm,k = T_Lm[k]`` plus, with a `LoadServo`, its PID on ``theta_L_ref[k] - theta_L,k``;
+3. ``u_k`` = the controller's command from ``y_k``, its reference and ``T_Lm,k``;
+4. the applied motor torque is ``u_k`` (or, with ``delay``, ``u_{k-1}``: a
+   one-sample computation delay, ``u_{-1} = 0``) plus ``T_M_add[k]`` (noise,
+   excitation);
+5. row ``k`` is logged (``x(t_k)``, ``T_s(t_k)``, the applied inputs) and the
+   plant advanced over ``[t_k, t_k + dt)``.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
@@ -26,17 +48,15 @@ from twoinertia.plant import initial_state, joint_torque, plant_advance, plant_t
 from twoinertia.sensors import SensorConfig, sense
 
 __all__ = [
-    "Measurement",
-    "SimulationError",
-    "Trace",
-    "simulate_plant",
-    "log_and_advance",
-    "input_array",
-    "n_steps",
+    "JointTorqueControl",
+    "LinearController",
     "LoadServo",
-    "simulate",
-    "VelocityPI",
+    "Measurement",
     "TorqueInput",
+    "Trace",
+    "VelocityPI",
+    "simulate",
+    "simulate_plant",
 ]
 
 # Columns of the compiled log.
@@ -199,10 +219,124 @@ def _is_real(v: Any) -> bool:
     return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
 
 
+# --------------------------------------------------------------------------- the loop
+
+# Controller kinds of the compiled loop.
+TORQUE_INPUT, VELOCITY_PI, LINEAR, FIG7 = 0, 1, 2, 3
+EXTRA = ("T_s_hat", "d_L_hat", "T_s_ref", "omega_M_ref", "dw_ff", "dw_fb", "T_M_cmd", "T_ref")
+"""Signals a `JointTorqueControl` run logs besides the plant's (``Trace.extra``)."""
+_S_T_S_HAT, _S_D_L_HAT, _S_T_S_REF = OUT["T_s_hat"], OUT["d_L_hat"], OUT["T_s_ref"]
+_S_W_REF, _S_DW_FF, _S_DW_FB = OUT["omega_M_ref"], OUT["dw_ff"], OUT["dw_fb"]
+
+
 @kernel
-def _callable_step(tab, xs, sc, ss, y, log, k, T_M, T_Lm, d_L):
-    """Python-callable path, one dispatch per sample: log, advance, measure the next sample."""
-    r = log_and_advance(tab, xs, log, k, T_M, T_Lm, d_L)
+def _linear_step(c, s, y, ref, k):
+    """``T_M = C x + D e``, ``x <- A x + B e`` with ``e_j = ref[j, k] - y[idx_j]``.
+
+    ``c = [n_x, n_u, idx (n_u), A (n_x n_x), B (n_x n_u), C (n_x), D (n_u)]``,
+    ``s = [x (n_x), e (n_u), x_next (n_x)]``.
+    """
+    nx = int(c[0])
+    nu = int(c[1])
+    oA = 2 + nu
+    oB = oA + nx * nx
+    oC = oB + nx * nu
+    oD = oC + nx
+    for j in range(nu):
+        s[nx + j] = ref[j, k] - y[int(c[2 + j])]
+    out = 0.0
+    for i in range(nx):
+        out += c[oC + i] * s[i]
+    for j in range(nu):
+        out += c[oD + j] * s[nx + j]
+    for i in range(nx):
+        acc = 0.0
+        for m in range(nx):
+            acc += c[oA + i * nx + m] * s[m]
+        for j in range(nu):
+            acc += c[oB + i * nu + j] * s[nx + j]
+        s[nx + nu + i] = acc
+    for i in range(nx):
+        s[i] = s[nx + nu + i]
+    return out
+
+
+@kernel_inline
+def _command(kind, c, s, y, ref, k, T_Lm):
+    """The controller's motor-torque command at sample ``k`` [N m]."""
+    if kind == FIG7:
+        return controller_step(c, s, y[2], y[3], ref[0, k], T_Lm)
+    if kind == VELOCITY_PI:
+        e = ref[0, k] - y[2]
+        u = c[0] * e + c[1] * s[0]
+        s[0] += c[2] * e
+        return u
+    if kind == LINEAR:
+        return _linear_step(c, s, y, ref, k)
+    return ref[0, k]
+
+
+@kernel
+def _run(
+    kind,
+    tab,
+    xs,
+    sc,
+    ss,
+    y,
+    c,
+    s,
+    ref,
+    T_Lm,
+    d_L,
+    T_add,
+    servo_coef,
+    servo_state,
+    use_servo,
+    theta_L_ref,
+    delay,
+    log,
+    extra,
+):
+    """The whole run; returns (status, last step, events). See the module docstring."""
+    events = 0
+    held = 0.0
+    for k in range(log.shape[1]):
+        sense(sc, ss, xs, y)
+        T_Lm_k = T_Lm[k]
+        if use_servo:
+            T_Lm_k += pid_step(servo_coef, servo_state, theta_L_ref[k] - y[1], 0)
+        u = _command(kind, c, s, y, ref, k, T_Lm_k)
+        if delay:
+            T_apply = held
+            held = u
+        else:
+            T_apply = u
+        if kind == FIG7:
+            extra[0, k] = s[_S_T_S_HAT]
+            extra[1, k] = s[_S_D_L_HAT]
+            extra[2, k] = s[_S_T_S_REF]
+            extra[3, k] = s[_S_W_REF]
+            extra[4, k] = s[_S_DW_FF]
+            extra[5, k] = s[_S_DW_FB]
+            extra[6, k] = u
+            extra[7, k] = ref[0, k]
+        r = log_and_advance(tab, xs, log, k, T_apply + T_add[k], T_Lm_k, d_L[k])
+        if r < 0:
+            return -r, k, events
+        events += r
+    return 0, log.shape[1], events
+
+
+@kernel
+def _external_step(tab, xs, sc, ss, y, log, k, u, hold, delay, T_add, T_Lm, d_L):
+    """Python-callable path, one dispatch per sample: apply, log, advance, measure the next."""
+    if delay:
+        T_apply = hold[0]
+        hold[0] = u
+    else:
+        T_apply = u
+    r = log_and_advance(tab, xs, log, k, T_apply + T_add, T_Lm, d_L)
     if r >= 0:
         sense(sc, ss, xs, y)
     return r
@@ -228,151 +362,180 @@ def raise_for_status(status: int, k: int, dt: float, what: str = "controller") -
     raise SimulationError(msg)
 
 
-def _setup(
-    params: PlantParams, duration: float, dt: float, x0: Any, sensors: SensorConfig | None
-) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Validated run set-up shared by both entry points: n, plant table and state, sensors."""
-    if not isinstance(params, PlantParams):
-        raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
-    n = n_steps(duration, dt)
-    sensors = sensors or SensorConfig()
-    return (
-        n,
-        plant_table(params, dt),
-        initial_state(params, x0),
-        sensors.coefficients(dt),
-        sensors.initial_state(),
-    )
+# --------------------------------------------------------------------------- built-in controllers
 
 
-def simulate_plant(
-    params: PlantParams,
-    controller: Callable[[int, float, Measurement], float] | Any,
-    duration: float,
-    dt: float = 5e-4,
-    *,
-    T_Lm: Any = None,
-    d_L: Any = None,
-    x0: tuple[float, float, float, float] | None = None,
-    sensors: SensorConfig | None = None,
-) -> Trace:
-    """Run the plant under a controller and log it at ``t_k = k dt``.
+@dataclass(frozen=True)
+class _Compiled:
+    """What a built-in controller hands the compiled loop."""
+
+    kind: int
+    coef: np.ndarray
+    state: np.ndarray
+    ref: np.ndarray  # (n_ref, n)
+    extra: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class TorqueInput:
+    """Open loop: the motor torque [N m] given as a number, an array or ``f(t)``."""
+
+    T_M: Any
+
+    def compiled(self, n: int, dt: float) -> _Compiled:
+        """The loop's arguments for ``n`` samples at ``dt`` [s]."""
+        u = input_array("T_M", self.T_M, n, dt)
+        return _Compiled(TORQUE_INPUT, np.zeros(1), np.zeros(1), u[None, :])
+
+
+@dataclass(frozen=True)
+class VelocityPI:
+    """Drive-side velocity PI with a forward-rectangular integral (BENCH-A).
+
+    ``e_k = omega_ref(t_k) - omega_M,k``, ``T_M,k = K_p e_k + K_i I_k``,
+    ``I_{k+1} = I_k + dt e_k``, i.e. ``C(z) = K_p + K_i dt / (z - 1)``.
 
     Parameters
     ----------
-    params : PlantParams
-        The plant.
-    controller : callable or compiled controller
-        ``controller(k, t, y) -> T_M`` [N m] with ``y`` a `Measurement`, or a
-        built-in (`VelocityPI`, `TorqueInput`; runs fully compiled).
-    duration : float
-        Run length [s]; a whole number of periods.
-    dt : float
-        Sampling period [s] (default 0.5 ms, 2 kHz).
-    T_Lm, d_L : None, float, array of length n or callable ``f(t)``
-        Load-side motor torque and load disturbance [N m], sampled at ``t_k``.
-    x0 : 4-tuple, optional
-        Initial ``(theta_M, theta_L, omega_M, omega_L)``; default at rest in
-        the middle of the dead zone.
-    sensors : SensorConfig, optional
-        Encoders and velocity estimation (default ideal).
-
-    Returns
-    -------
-    Trace
-        The logged samples.
-
-    Raises
-    ------
-    SimulationError
-        If the controller returns NaN/inf, the state diverges, or contacts chatter.
+    K_p : float
+        Proportional gain [N m s/rad].
+    K_i : float
+        Integral gain [N m/rad].
+    omega_ref : float, array or callable ``f(t)``
+        Velocity reference [rad/s] sampled at ``t_k``.
     """
-    n, tab, xs, sc, ss = _setup(params, duration, dt, x0, sensors)
-    u_Lm = input_array("T_Lm", T_Lm, n, dt)
-    u_dL = input_array("d_L", d_L, n, dt)
-    log = np.empty((N_LOG, n))
-    run = getattr(controller, "run_compiled", None)
-    if run is not None:
-        status, k, events = run(tab, xs, sc, ss, u_Lm, u_dL, log, dt)
-        raise_for_status(status, k, dt, type(controller).__name__)
-        return Trace.from_log(log, dt, events)
-    if not callable(controller):
-        raise ParameterError(
-            "controller must be a callable controller(k, t, y) -> T_M or a built-in "
-            f"compiled controller, got {type(controller).__name__}"
-        )
-    y = np.empty(4)
-    sense(sc, ss, xs, y)
-    T_Lm_k, d_L_k = u_Lm.tolist(), u_dL.tolist()
-    events = 0
-    for k in range(n):
-        t = k * dt
-        out = controller(k, t, Measurement(*y.tolist()))
-        if type(out) is not float and not _is_real(out):
-            raise SimulationError(
-                f"controller output at step {k} (t = {t:.6g} s) is not a number "
-                f"(need a real number in N m), got {type(out).__name__} {out!r}"
+
+    K_p: float
+    K_i: float
+    omega_ref: Any = 0.0
+
+    def __post_init__(self) -> None:
+        check_finite("K_p", self.K_p)
+        check_finite("K_i", self.K_i)
+
+    def compiled(self, n: int, dt: float) -> _Compiled:
+        """The loop's arguments for ``n`` samples at ``dt`` [s]."""
+        w = input_array("omega_ref", self.omega_ref, n, dt)
+        coef = np.array([float(self.K_p), float(self.K_i), dt])
+        return _Compiled(VELOCITY_PI, coef, np.zeros(1), w[None, :])
+
+
+_MEASURED = ("theta_M", "theta_L", "omega_M", "omega_L")
+
+
+@dataclass(frozen=True)
+class LinearController:
+    """A discrete python-control system as a compiled controller: ``T_M = C(z) (r - y)``.
+
+    Parameters
+    ----------
+    system : control.StateSpace or control.TransferFunction
+        Discrete (``dt`` equal to the run's, or ``True`` for unspecified), one
+        output (the motor torque [N m]). Its inputs are named after the
+        measurements they act on (``theta_M``, ``theta_L``, ``omega_M``,
+        ``omega_L``); a single input with another name acts on ``omega_M``.
+    reference : float, array, callable or sequence of these
+        The references ``r`` of the inputs (one per input, or one for all),
+        sampled at ``t_k``; default 0 (regulation).
+
+    Notes
+    -----
+    Each input sees the error ``e_j = r_j - y_j``; ``x[k+1] = A x[k] + B e[k]``,
+    ``T_M,k = C x[k] + D e[k]`` from the zero state. BENCH-A's PI is
+    ``control.tf([K_p, K_i dt - K_p], [1, -1], dt)`` on ``omega_M`` with
+    ``reference = omega_ref``.
+    """
+
+    system: Any
+    reference: Any = 0.0
+
+    def _matrices(self, dt: float) -> tuple[np.ndarray, ...]:
+        import control
+
+        sys_ = self.system
+        if not isinstance(sys_, (control.StateSpace, control.TransferFunction)):
+            raise ParameterError(
+                f"controller is a python-control {type(sys_).__name__}; simulate_plant runs "
+                "discrete StateSpace or TransferFunction controllers (convert it with "
+                "control.ss or control.tf)"
             )
-        r = _callable_step(tab, xs, sc, ss, y, log, k, float(out), T_Lm_k[k], d_L_k[k])
-        if r < 0:
-            raise_for_status(-r, k, dt)
-        events += r
-    return Trace.from_log(log, dt, events)
-
-
-# --------------------------------------------------------------------------- closed loop
-
-EXTRA = ("T_s_hat", "d_L_hat", "T_s_ref", "omega_M_ref", "dw_ff", "dw_fb", "T_M_cmd", "T_ref")
-_S_T_S_HAT, _S_D_L_HAT, _S_T_S_REF = OUT["T_s_hat"], OUT["d_L_hat"], OUT["T_s_ref"]
-_S_W_REF, _S_DW_FF, _S_DW_FB = OUT["omega_M_ref"], OUT["dw_ff"], OUT["dw_fb"]
-
-
-@kernel
-def _run_closed_loop(
-    tab,
-    xs,
-    sc,
-    ss,
-    y,
-    coef,
-    cs,
-    servo_coef,
-    servo_state,
-    use_servo,
-    theta_L_ref,
-    T_ref,
-    d_L,
-    noise,
-    delay,
-    log,
-    extra,
-):
-    events = 0
-    T_hold = 0.0
-    for k in range(log.shape[1]):
-        sense(sc, ss, xs, y)
-        T_Lm = 0.0
-        if use_servo:
-            T_Lm = pid_step(servo_coef, servo_state, theta_L_ref[k] - y[1], 0)
-        T_cmd = controller_step(coef, cs, y[2], y[3], T_ref[k], T_Lm)
-        if delay:
-            T_apply = T_hold
-            T_hold = T_cmd
+        if not sys_.isdtime():
+            raise ParameterError(
+                "the python-control controller is continuous-time; discretize it at the "
+                f"run's dt = {dt:g} s first, e.g. control.c2d(C, {dt:g}, 'tustin')"
+            )
+        if sys_.dt is not True and not math.isclose(float(sys_.dt), dt, rel_tol=1e-9):
+            raise ParameterError(
+                f"the python-control controller has dt = {sys_.dt} s but the run has "
+                f"dt = {dt} s; discretize it at the run's sampling period"
+            )
+        if sys_.noutputs != 1:
+            raise ParameterError(
+                f"the python-control controller has {sys_.noutputs} outputs; it must have one, "
+                "the motor torque T_M [N m]"
+            )
+        ss_ = control.ss(sys_)
+        labels = list(ss_.input_labels)
+        if all(name in _MEASURED for name in labels):
+            idx = [_MEASURED.index(name) for name in labels]
+        elif len(labels) == 1:
+            idx = [_MEASURED.index("omega_M")]
         else:
-            T_apply = T_cmd
-        extra[0, k] = cs[_S_T_S_HAT]
-        extra[1, k] = cs[_S_D_L_HAT]
-        extra[2, k] = cs[_S_T_S_REF]
-        extra[3, k] = cs[_S_W_REF]
-        extra[4, k] = cs[_S_DW_FF]
-        extra[5, k] = cs[_S_DW_FB]
-        extra[6, k] = T_cmd
-        extra[7, k] = T_ref[k]
-        r = log_and_advance(tab, xs, log, k, T_apply + noise[k], T_Lm, d_L[k])
-        if r < 0:
-            return -r, k, events
-        events += r
-    return 0, log.shape[1], events
+            raise ParameterError(
+                f"the python-control controller's inputs {labels} must be named after the "
+                f"measurements {list(_MEASURED)} (a single input acts on omega_M)"
+            )
+        return (
+            np.asarray(ss_.A, dtype=float),
+            np.asarray(ss_.B, dtype=float),
+            np.asarray(ss_.C, dtype=float),
+            np.asarray(ss_.D, dtype=float),
+            np.asarray(idx, dtype=float),
+        )
+
+    def compiled(self, n: int, dt: float) -> _Compiled:
+        """The loop's arguments for ``n`` samples at ``dt`` [s]."""
+        A, B, C, D, idx = self._matrices(dt)
+        nx, nu = A.shape[0], idx.size
+        coef = np.concatenate(([nx, nu], idx, A.ravel(), B.ravel(), C.ravel(), D.ravel()))
+        refs = self.reference
+        if isinstance(refs, (list, tuple)) and len(refs) == nu and nu > 1:
+            rows = [input_array(f"reference[{j}]", r, n, dt) for j, r in enumerate(refs)]
+        else:
+            rows = [input_array("reference", refs, n, dt)] * nu
+        return _Compiled(LINEAR, coef, np.zeros(2 * nx + nu), np.array(rows).reshape(nu, n))
+
+
+@dataclass(frozen=True)
+class JointTorqueControl:
+    """The Fig. 7 controller of a design with its reference, as a compiled controller.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The controller; its ``dt`` must be the run's.
+    T_ref : float, array or callable f(t)
+        Joint-torque reference T_s* [N m] (JTC), or load-side torque reference
+        T_L* (LTC), sampled at ``t_k``.
+    """
+
+    design: ControllerDesign
+    T_ref: Any = 0.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.design, ControllerDesign):
+            raise ParameterError(
+                f"design must be a ControllerDesign, got {type(self.design).__name__}"
+            )
+
+    def compiled(self, n: int, dt: float) -> _Compiled:
+        """The loop's arguments for ``n`` samples at ``dt`` [s]."""
+        if not math.isclose(dt, self.design.dt, rel_tol=1e-12):
+            raise ParameterError(
+                f"the design has dt = {self.design.dt} s but the run has dt = {dt} s"
+            )
+        ref = input_array("T_ref", self.T_ref, n, dt)
+        return _Compiled(FIG7, self.design.coef, self.design.initial_state(), ref[None, :], EXTRA)
 
 
 @dataclass(frozen=True)
@@ -396,6 +559,164 @@ class LoadServo:
         return PID(self.K_p, self.K_i, self.K_d, dt, u_min=-self.T_max, u_max=self.T_max)
 
 
+# --------------------------------------------------------------------------- entry points
+
+
+def _setup(
+    params: PlantParams, duration: float, dt: float, x0: Any, sensors: SensorConfig | None
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Validated run set-up: n, plant table and state, sensor coefficients and state."""
+    if not isinstance(params, PlantParams):
+        raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
+    if sensors is not None and not isinstance(sensors, SensorConfig):
+        raise ParameterError(f"sensors must be a SensorConfig, got {type(sensors).__name__}")
+    n = n_steps(duration, dt)
+    sensors = sensors or SensorConfig()
+    return (
+        n,
+        plant_table(params, dt),
+        initial_state(params, x0),
+        sensors.coefficients(dt),
+        sensors.initial_state(),
+    )
+
+
+def _as_builtin(controller: Any) -> Any:
+    """A built-in compiled controller for ``controller``, or None for a Python callable."""
+    if hasattr(controller, "compiled"):
+        return controller
+    ctl = sys.modules.get("control")
+    if ctl is not None and isinstance(controller, ctl.LTI):
+        return LinearController(controller)
+    return None
+
+
+def simulate_plant(
+    params: PlantParams,
+    controller: Callable[[int, float, Measurement], float] | Any,
+    duration: float,
+    dt: float = 5e-4,
+    *,
+    T_Lm: Any = None,
+    d_L: Any = None,
+    x0: tuple[float, float, float, float] | None = None,
+    sensors: SensorConfig | None = None,
+    servo: LoadServo | None = None,
+    delay: bool = False,
+    T_M_add: Any = None,
+) -> Trace:
+    """Run the plant under a controller and log it at ``t_k = k dt``.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+    controller : callable, built-in controller or python-control system
+        ``controller(k, t, y) -> T_M`` [N m] with ``y`` a `Measurement`; a
+        built-in (`TorqueInput`, `VelocityPI`, `LinearController`,
+        `JointTorqueControl`; runs fully compiled); or a discrete
+        python-control ``StateSpace``/``TransferFunction`` (see `LinearController`).
+    duration : float
+        Run length [s]; a whole number of periods.
+    dt : float
+        Sampling period [s] (default 0.5 ms, 2 kHz).
+    T_Lm, d_L : None, float, array of length n or callable ``f(t)``
+        Load-side motor torque and load disturbance [N m], sampled at ``t_k``.
+    x0 : 4-tuple, optional
+        Initial ``(theta_M, theta_L, omega_M, omega_L)``; default at rest in
+        the middle of the dead zone.
+    sensors : SensorConfig, optional
+        Encoders and velocity estimation (default ideal).
+    servo : LoadServo, optional
+        Load-side PID position servo added to ``T_Lm`` (built-in controllers only).
+    delay : bool
+        One-sample computation delay: the command computed at ``t_k`` is
+        applied from ``t_{k+1}`` (zero before).
+    T_M_add : None, float, array or callable, optional
+        Torque added to the applied motor torque [N m] (current noise, excitation).
+
+    Returns
+    -------
+    Trace
+        The logged samples (``T_M`` is the torque applied to the plant).
+
+    Raises
+    ------
+    SimulationError
+        If the controller returns NaN/inf, the state diverges, or contacts chatter.
+    """
+    n, tab, xs, sc, ss = _setup(params, duration, dt, x0, sensors)
+    u_Lm = input_array("T_Lm", T_Lm, n, dt)
+    u_dL = input_array("d_L", d_L, n, dt)
+    u_add = input_array("T_M_add", T_M_add, n, dt)
+    log = np.empty((N_LOG, n))
+    builtin = _as_builtin(controller)
+    if builtin is not None:
+        run = builtin.compiled(n, dt)
+        if servo is not None:
+            if not isinstance(servo, LoadServo):
+                raise ParameterError(f"servo must be a LoadServo, got {type(servo).__name__}")
+            pid = servo.pid(dt)
+            servo_coef, servo_state = np.asarray(pid.coef), pid.initial_state()
+            theta_ref = input_array("theta_L_ref", servo.theta_L_ref, n, dt)
+        else:
+            servo_coef, servo_state, theta_ref = np.zeros(PID.N_COEF), np.zeros(4), u_Lm
+        extra = np.empty((len(run.extra), n))
+        status, k, events = _run(
+            run.kind,
+            tab,
+            xs,
+            sc,
+            ss,
+            np.empty(4),
+            run.coef,
+            run.state,
+            run.ref,
+            u_Lm,
+            u_dL,
+            u_add,
+            servo_coef,
+            servo_state,
+            servo is not None,
+            theta_ref,
+            bool(delay),
+            log,
+            extra,
+        )
+        raise_for_status(status, k, dt, type(builtin).__name__)
+        return Trace.from_log(log, dt, events, {name: extra[i] for i, name in enumerate(run.extra)})
+    if not callable(controller):
+        raise ParameterError(
+            "controller must be a callable controller(k, t, y) -> T_M, a built-in compiled "
+            f"controller or a python-control system, got {type(controller).__name__}"
+        )
+    if servo is not None:
+        raise ParameterError(
+            "servo is supported with built-in controllers only; add the load-side command "
+            "through T_Lm, or use a built-in controller"
+        )
+    y = np.empty(4)
+    sense(sc, ss, xs, y)
+    T_Lm_k, d_L_k, add_k = u_Lm.tolist(), u_dL.tolist(), u_add.tolist()
+    hold = np.zeros(1)
+    events = 0
+    for k in range(n):
+        t = k * dt
+        out = controller(k, t, Measurement(*y.tolist()))
+        if type(out) is not float and not _is_real(out):
+            raise SimulationError(
+                f"controller output at step {k} (t = {t:.6g} s) is not a number "
+                f"(need a real number in N m), got {type(out).__name__} {out!r}"
+            )
+        r = _external_step(
+            tab, xs, sc, ss, y, log, k, float(out), hold, bool(delay), add_k[k], T_Lm_k[k], d_L_k[k]
+        )
+        if r < 0:
+            raise_for_status(-r, k, dt)
+        events += r
+    return Trace.from_log(log, dt, events)
+
+
 def simulate(
     params: PlantParams,
     design: ControllerDesign,
@@ -410,6 +731,8 @@ def simulate(
     x0: tuple[float, float, float, float] | None = None,
 ) -> Trace:
     """Closed-loop run of the Fig. 7 controller on the plant, fully compiled.
+
+    `simulate_plant` with `JointTorqueControl(design, T_ref)` at ``design.dt``.
 
     Parameters
     ----------
@@ -444,110 +767,15 @@ def simulate(
     """
     if not isinstance(design, ControllerDesign):
         raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
-    dt = design.dt
-    n, tab, xs, sc, ss = _setup(params, duration, dt, x0, sensors)
-    ref = input_array("T_ref", T_ref, n, dt)
-    dist = input_array("d_L", d_L, n, dt)
-    noise = input_array("T_M_noise", T_M_noise, n, dt)
-    if servo is not None:
-        pid = servo.pid(dt)
-        servo_coef, servo_state = np.asarray(pid.coef), pid.initial_state()
-        theta_ref = input_array("theta_L_ref", servo.theta_L_ref, n, dt)
-    else:
-        servo_coef, servo_state, theta_ref = np.zeros(9), np.zeros(4), np.zeros(n)
-    log = np.empty((N_LOG, n))
-    extra = np.empty((len(EXTRA), n))
-    status, k, events = _run_closed_loop(
-        tab,
-        xs,
-        sc,
-        ss,
-        np.empty(4),
-        design.coef,
-        design.initial_state(),
-        servo_coef,
-        servo_state,
-        servo is not None,
-        theta_ref,
-        ref,
-        dist,
-        noise,
-        bool(delay),
-        log,
-        extra,
+    return simulate_plant(
+        params,
+        JointTorqueControl(design, T_ref),
+        duration,
+        design.dt,
+        d_L=d_L,
+        x0=x0,
+        sensors=sensors,
+        servo=servo,
+        delay=delay,
+        T_M_add=T_M_noise,
     )
-    raise_for_status(status, k, dt, "the closed loop")
-    return Trace.from_log(log, dt, events, {name: extra[i] for i, name in enumerate(EXTRA)})
-
-
-# --------------------------------------------------------------------------- built-in controllers
-
-
-@kernel
-def _run_velocity_pi(tab, xs, sc, ss, y, K_p, K_i, dt, w_ref, T_Lm, d_L, log):
-    integ = 0.0
-    events = 0
-    for k in range(log.shape[1]):
-        sense(sc, ss, xs, y)
-        e = w_ref[k] - y[2]
-        T_M = K_p * e + K_i * integ
-        integ += dt * e
-        r = log_and_advance(tab, xs, log, k, T_M, T_Lm[k], d_L[k])
-        if r < 0:
-            return -r, k, events
-        events += r
-    return 0, log.shape[1], events
-
-
-@kernel
-def _run_torque_input(tab, xs, T_M, T_Lm, d_L, log):
-    events = 0
-    for k in range(log.shape[1]):
-        r = log_and_advance(tab, xs, log, k, T_M[k], T_Lm[k], d_L[k])
-        if r < 0:
-            return -r, k, events
-        events += r
-    return 0, log.shape[1], events
-
-
-@dataclass(frozen=True)
-class VelocityPI:
-    """Drive-side velocity PI with a forward-rectangular integral (BENCH-A).
-
-    ``e_k = omega_ref(t_k) - omega_M,k``, ``T_M,k = K_p e_k + K_i I_k``,
-    ``I_{k+1} = I_k + dt e_k``, i.e. ``C(z) = K_p + K_i dt / (z - 1)``.
-
-    Parameters
-    ----------
-    K_p : float
-        Proportional gain [N m s/rad].
-    K_i : float
-        Integral gain [N m/rad].
-    omega_ref : float, array or callable ``f(t)``
-        Velocity reference [rad/s] sampled at ``t_k``.
-    """
-
-    K_p: float
-    K_i: float
-    omega_ref: Any = 0.0
-
-    def __post_init__(self) -> None:
-        check_finite("K_p", self.K_p)
-        check_finite("K_i", self.K_i)
-
-    def run_compiled(self, tab, xs, sc, ss, T_Lm, d_L, log, dt):
-        w = input_array("omega_ref", self.omega_ref, log.shape[1], dt)
-        return _run_velocity_pi(
-            tab, xs, sc, ss, np.empty(4), float(self.K_p), float(self.K_i), dt, w, T_Lm, d_L, log
-        )
-
-
-@dataclass(frozen=True)
-class TorqueInput:
-    """Open loop: the motor torque [N m] given as a number, an array or ``f(t)``."""
-
-    T_M: Any
-
-    def run_compiled(self, tab, xs, sc, ss, T_Lm, d_L, log, dt):
-        u = input_array("T_M", self.T_M, log.shape[1], dt)
-        return _run_torque_input(tab, xs, u, T_Lm, d_L, log)

@@ -27,19 +27,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, ClassVar
 
-import control
 import numpy as np
 
 from twoinertia._jit import kernel
-from twoinertia.blocks import tf2_step
-from twoinertia.discretize import to_control, tustin
-from twoinertia.params import ParameterError, check_nonnegative, check_positive
+from twoinertia.blocks import DiscreteTF, LowPass1, tf2_step
+from twoinertia.discretize import to_control
+from twoinertia.errors import ParameterError
+from twoinertia.params import check_nonnegative, check_positive
 
-__all__ = ["TorqueObserver", "observer_step", "OBSERVER_COEF", "OBSERVER_STATE"]
+if TYPE_CHECKING:  # pragma: no cover
+    import control
 
-OBSERVER_COEF = 10  # [Q on u (5), Q (J_n s + D_n) on omega (5)]
-OBSERVER_STATE = 4
+__all__ = ["TorqueObserver", "observer_step"]
 
 
 @kernel
@@ -72,6 +73,8 @@ class TorqueObserver:
     dt: float
     name: str = "observer"
     coef: np.ndarray = field(init=False, repr=False, compare=False)
+    N_COEF: ClassVar[int] = 2 * LowPass1.N_COEF  # [Q on u, Q (J_n s + D_n) on omega]
+    N_STATE: ClassVar[int] = 2 * LowPass1.N_STATE
 
     def __post_init__(self) -> None:
         check_positive(f"{self.name}.J_n", self.J_n, "kg m^2")
@@ -83,26 +86,32 @@ class TorqueObserver:
                 f"{self.name}.cutoff_Hz = {f} Hz must be below the Nyquist frequency "
                 f"{0.5 / self.dt:g} Hz; lower it"
             )
+        q = LowPass1(f, self.dt)
         tau = 1.0 / (2.0 * math.pi * f)
-        c = np.concatenate(
-            (tustin([1.0], [tau, 1.0], self.dt), tustin([self.J_n, self.D_n], [tau, 1.0], self.dt))
-        )
+        q_model = DiscreteTF((self.J_n, self.D_n), (tau, 1.0), self.dt)
+        c = np.concatenate((q.coef, q_model.coef))
         c.flags.writeable = False
         object.__setattr__(self, "coef", c)
 
-    @staticmethod
-    def initial_state() -> np.ndarray:
+    def initial_state(self) -> np.ndarray:
         """Zero state: observer at rest."""
-        return np.zeros(OBSERVER_STATE)
+        return np.zeros(self.N_STATE)
 
     def step(self, state: np.ndarray, u: float, omega: float) -> float:
         """One sample of the estimate [N m] (the compiled kernel)."""
         return observer_step(self.coef, state, float(u), float(omega))
 
     def to_control(self) -> control.TransferFunction:
-        """Discrete MIMO transfer function ``[u, omega] -> estimate``."""
+        """Discrete MIMO transfer function ``[u, omega] -> estimate`` with named signals."""
+        import control
+
         q_u = to_control(self.coef[0:5], self.dt)
         q_w = to_control(self.coef[5:10], self.dt)
         return control.tf(
-            [[q_u.num[0][0], (-q_w).num[0][0]]], [[q_u.den[0][0], q_w.den[0][0]]], self.dt
+            [[q_u.num[0][0], (-q_w).num[0][0]]],
+            [[q_u.den[0][0], q_w.den[0][0]]],
+            self.dt,
+            inputs=["u", "omega"],
+            outputs=[f"{self.name}_estimate"],
+            name=self.name,
         )

@@ -3,7 +3,8 @@
 `RealTimeController.step(theta_M, theta_L, T_ref)` takes the two encoder
 angles [rad] and the torque reference [N m] of sample ``k`` and returns the
 motor torque [N m] to apply over the next period. Velocities are estimated
-from the angles (pseudo-differential by default, as on the bench). One call
+from the angles by the design's estimator (`ControllerDesign.velocity`, the
+pseudo-differential by default, as on the bench). One call
 runs one compiled kernel (`rt_step`) on preallocated arrays: no allocation.
 The same `twoinertia.controller.controller_step` kernel runs in the simulator.
 """
@@ -15,9 +16,9 @@ import math
 import numpy as np
 
 from twoinertia._jit import kernel
-from twoinertia.controller import S_D_L_HAT, S_T_S_HAT, ControllerDesign, controller_step
-from twoinertia.params import ParameterError
-from twoinertia.sensors import SensorConfig, sense
+from twoinertia.controller import OUT, ControllerDesign, controller_step
+from twoinertia.errors import ParameterError
+from twoinertia.sensors import sense
 
 __all__ = ["RealTimeController", "rt_step"]
 
@@ -37,22 +38,21 @@ class RealTimeController:
     Parameters
     ----------
     design : ControllerDesign
-        The controller; ``design.dt`` must be the loop period.
-    velocity : {'pseudo', 'backward'}
-        How omega_M, omega_L are estimated from the angles.
-    velocity_cutoff_Hz : float
-        Pseudo-differential cutoff [Hz].
+        The controller; ``design.dt`` must be the loop period, and its
+        ``velocity`` estimator ('pseudo' or 'backward') computes omega_M,
+        omega_L from the angles.
     """
 
-    def __init__(
-        self, design: ControllerDesign, velocity: str = "pseudo", velocity_cutoff_Hz: float = 500.0
-    ) -> None:
+    def __init__(self, design: ControllerDesign) -> None:
         if not isinstance(design, ControllerDesign):
             raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
-        if velocity not in ("pseudo", "backward"):
-            raise ParameterError(f"velocity must be 'pseudo' or 'backward', got {velocity!r}")
+        if design.velocity.method == "ideal":
+            raise ParameterError(
+                "design.velocity is 'ideal', which a real-time controller cannot measure; "
+                "design with VelocityEstimator('pseudo') or ('backward')"
+            )
         self.design = design
-        cfg = SensorConfig(velocity=velocity, velocity_cutoff_Hz=velocity_cutoff_Hz)
+        cfg = design.sensors()
         self._sc = cfg.coefficients(design.dt)
         self._coef = np.asarray(design.coef)
         self._ss = cfg.initial_state()
@@ -89,9 +89,9 @@ class RealTimeController:
     @property
     def T_s_hat(self) -> float:
         """Latest RFOB joint-torque estimate [N m]."""
-        return float(self._cs[S_T_S_HAT])
+        return float(self._cs[OUT["T_s_hat"]])
 
     @property
     def d_L_hat(self) -> float:
         """Latest LDOB load-disturbance estimate [N m]."""
-        return float(self._cs[S_D_L_HAT])
+        return float(self._cs[OUT["d_L_hat"]])

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from twoinertia.analysis import loop_report
-from twoinertia.design import DEFAULT_SENSORS, MAX_MS
+from twoinertia.design import MAX_MS
 from twoinertia.model import resonances
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.scenarios import CASES, CaseResult, base_design
@@ -460,7 +460,7 @@ def discrepancies(
         linear = params.replace(eps=0.0)
         at_50 = d.replace(mode="ltc", f_ldob_Hz=50.0)
         ideal_50 = loop_report(at_50, linear, True)
-        bench_50 = loop_report(at_50, linear, True, DEFAULT_SENSORS)
+        bench_50 = loop_report(at_50, linear, True, at_50.sensors())
         bench_txt = (
             f"Ms {bench_50.sensitivity_peak:.1f}"
             if bench_50.stable
@@ -703,9 +703,9 @@ def reproduce(
             **design.to_dict(),
             "loop_jtc_delay": loop_report(design, linear, True).to_dict(),
             "loop_ltc_delay": loop_report(design.replace(mode="ltc"), linear, True).to_dict(),
-            "loop_jtc_bench": loop_report(design, linear, True, DEFAULT_SENSORS).to_dict(),
+            "loop_jtc_bench": loop_report(design, linear, True, design.sensors()).to_dict(),
             "loop_ltc_bench": loop_report(
-                design.replace(mode="ltc"), linear, True, DEFAULT_SENSORS
+                design.replace(mode="ltc"), linear, True, design.sensors()
             ).to_dict(),
         },
         "bench": BenchConfig().to_dict(),

@@ -1,12 +1,24 @@
 """Encoders and velocity estimation (what a controller sees of the plant).
 
 An encoder of ``bits`` bits per revolution quantizes an angle to the nearest
-multiple of ``2 pi / 2**bits`` rad (error at most half a count). Velocities
-given to a controller are either ideal (the true ``omega``) or computed from the
-quantized angles, by backward difference ``(theta_k - theta_{k-1}) / dt`` or by
-the pseudo-differential ``s / (tau_p s + 1)`` discretized by Tustin.
+multiple of ``2 pi / 2**bits`` rad (error at most half a count): `quantize` is
+the one quantizer of the package (the simulated bench, the identification
+experiments and the engine all call it). Velocities given to a controller are
+either ideal (the true ``omega``) or computed from the quantized angles by a
+`VelocityEstimator`: the backward difference ``(theta_k - theta_{k-1}) / dt``
+or the pseudo-differential ``s / (tau_p s + 1)`` discretized by Tustin
+(`twoinertia.blocks.PseudoDifferential`). Both are differentiators
+``H(z) = (1 - z^-1) G(z)``; the kernel runs ``G`` (a section of
+`twoinertia.blocks.tf2_step`) on the angle increments ``theta_k - theta_{k-1}``,
+which are exact for encoder readings and stay small however far the shaft has
+turned (``H`` on the absolute angle would lose digits to cancellation after
+many revolutions). ``G`` is derived from ``H`` by deflating the root at
+``z = 1`` (`VelocityEstimator.coefficients`); the loop analysis converts ``H``
+itself (`VelocityEstimator.to_control`).
 
-The simulation sections of the paper (IV) use ideal measurements, the default.
+The simulation sections of the paper (IV) use ideal measurements, the default
+of `SensorConfig`. The deployed controller estimates its velocities with the
+estimator of its design (`twoinertia.controller.ControllerDesign.velocity`).
 """
 
 from __future__ import annotations
@@ -14,20 +26,37 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from twoinertia._jit import kernel, kernel_inline
-from twoinertia.blocks import tf2_step
-from twoinertia.discretize import tustin
-from twoinertia.params import ParameterError, check_positive
+from twoinertia.blocks import PseudoDifferential, tf2_step
+from twoinertia.discretize import to_control
+from twoinertia.errors import ParameterError
+from twoinertia.params import check_positive
 
-__all__ = ["SensorConfig", "sense", "quantize"]
+if TYPE_CHECKING:  # pragma: no cover
+    import control
 
-VEL_IDEAL, VEL_BACKWARD, VEL_PSEUDO = 0, 1, 2
-_VELOCITY_MODES = {"ideal": VEL_IDEAL, "backward": VEL_BACKWARD, "pseudo": VEL_PSEUDO}
-# coef layout: [q, velocity mode, dt, b0, b1, b2, a1, a2]
-# state layout: [initialised, theta_M prev, theta_L prev, pd_M s1, s2, pd_L s1, s2]
+__all__ = [
+    "DEFAULT_VELOCITY_CUTOFF_HZ",
+    "SensorConfig",
+    "VelocityEstimator",
+    "quantize",
+    "quantize_angles",
+    "sense",
+]
+
+DEFAULT_VELOCITY_CUTOFF_HZ = 500.0
+"""Cutoff of the pseudo-differential velocity estimator [Hz] (the bench's and the
+deployed controller's): 2.5 times the 200 Hz velocity loop, half the Nyquist
+frequency at 2 kHz."""
+
+VEL_IDEAL, VEL_ESTIMATED = 0, 1
+_METHODS = ("ideal", "backward", "pseudo")
+# coef layout of `sense`: [q, velocity mode, G: b0, b1, b2, a1, a2]
+# state layout: [initialised, theta_M prev, theta_L prev, G_M s0, s1, G_L s0, s1]
 _N_STATE = 7
 
 
@@ -37,6 +66,78 @@ def quantize(theta: float, q: float) -> float:
     if q == 0.0:
         return theta
     return q * np.round(theta / q)
+
+
+@kernel
+def _quantize_loop(theta: np.ndarray, q: float, out: np.ndarray) -> None:
+    for i in range(theta.size):
+        out[i] = quantize(theta[i], q)
+
+
+def quantize_angles(theta: Any, bits: int | None) -> np.ndarray:
+    """Encoder readings of the angles ``theta`` [rad] for ``bits`` bits per revolution.
+
+    ``bits=None`` returns a copy of the exact angles. Runs `quantize` on every sample.
+    """
+    arr = np.ascontiguousarray(np.asarray(theta, dtype=np.float64)).ravel()
+    out = np.empty_like(arr)
+    _quantize_loop(arr, SensorConfig(encoder_bits=bits).resolution, out)
+    return out.reshape(np.shape(theta))
+
+
+@dataclass(frozen=True)
+class VelocityEstimator:
+    """How velocities are obtained: true values, or estimated from the encoder angles.
+
+    Parameters
+    ----------
+    method : {'ideal', 'backward', 'pseudo'}
+        True velocity (a simulation only), backward difference
+        ``(theta_k - theta_{k-1})/dt``, or the pseudo-differential
+        ``s/(tau_p s + 1)`` (Tustin) with cutoff ``cutoff_Hz``.
+    cutoff_Hz : float
+        Pseudo-differential cutoff ``1/(2 pi tau_p)`` [Hz], below the Nyquist
+        frequency of the ``dt`` it is used at.
+    """
+
+    method: str = "pseudo"
+    cutoff_Hz: float = DEFAULT_VELOCITY_CUTOFF_HZ
+
+    def __post_init__(self) -> None:
+        if self.method not in _METHODS:
+            raise ParameterError(f"velocity must be one of {list(_METHODS)}, got {self.method!r}")
+        object.__setattr__(
+            self, "cutoff_Hz", check_positive("velocity_cutoff_Hz", self.cutoff_Hz, "Hz")
+        )
+
+    def angle_coefficients(self, dt: float) -> np.ndarray:
+        """``[b0, b1, b2, a1, a2]`` of ``H(z)``, angle -> velocity, at ``dt`` [s] (0 when ideal)."""
+        dt = check_positive("dt", dt, "s")
+        if self.method == "pseudo":
+            if not self.cutoff_Hz < 0.5 / dt:
+                raise ParameterError(
+                    f"velocity_cutoff_Hz = {self.cutoff_Hz} Hz must be below the Nyquist "
+                    f"frequency {0.5 / dt:g} Hz; lower it"
+                )
+            return np.array(PseudoDifferential(dt, cutoff_Hz=self.cutoff_Hz).coef)
+        if self.method == "backward":
+            return np.array([1.0 / dt, -1.0 / dt, 0.0, 0.0, 0.0])
+        return np.zeros(5)
+
+    def coefficients(self, dt: float) -> np.ndarray:
+        """``[b0, b1, b2, a1, a2]`` of ``G(z) = H(z)/(1 - z^-1)``, increment -> velocity.
+
+        ``H`` is a differentiator (``b0 + b1 + b2 = 0``), so
+        ``b0 + b1 z^-1 + b2 z^-2 = (1 - z^-1)(b0 - b2 z^-1)``.
+        """
+        h = self.angle_coefficients(dt)
+        return np.array([h[0], -h[2], 0.0, h[3], h[4]])
+
+    def to_control(self, dt: float) -> control.TransferFunction:
+        """The estimator ``theta -> omega_hat`` as a discrete transfer function (not 'ideal')."""
+        if self.method == "ideal":
+            raise ParameterError("the ideal velocity 'estimator' has no transfer function")
+        return to_control(self.angle_coefficients(dt), dt)
 
 
 @dataclass(frozen=True)
@@ -49,25 +150,25 @@ class SensorConfig:
         Encoder resolution in bits per revolution (both sides); None = ideal
         angles. The paper's bench has 20 bits (6.0e-6 rad per count).
     velocity : {'ideal', 'backward', 'pseudo'}
-        How omega_M, omega_L are obtained: true values, backward difference of
-        the (quantized) angles, or a pseudo-differential.
+        How omega_M, omega_L are obtained (`VelocityEstimator`).
     velocity_cutoff_Hz : float
         Cutoff ``1 / (2 pi tau_p)`` of the pseudo-differential [Hz].
     """
 
     encoder_bits: int | None = None
     velocity: str = "ideal"
-    velocity_cutoff_Hz: float = 500.0
+    velocity_cutoff_Hz: float = DEFAULT_VELOCITY_CUTOFF_HZ
 
     def __post_init__(self) -> None:
         b = self.encoder_bits
         if b is not None and (isinstance(b, bool) or not isinstance(b, int) or not 1 <= b <= 64):
             raise ParameterError(f"encoder_bits must be an integer in [1, 64] or None, got {b!r}")
-        if self.velocity not in _VELOCITY_MODES:
-            raise ParameterError(
-                f"velocity must be one of {sorted(_VELOCITY_MODES)}, got {self.velocity!r}"
-            )
-        check_positive("velocity_cutoff_Hz", self.velocity_cutoff_Hz, "Hz")
+        _ = self.estimator  # validates velocity and velocity_cutoff_Hz
+
+    @property
+    def estimator(self) -> VelocityEstimator:
+        """The velocity estimator of this configuration."""
+        return VelocityEstimator(self.velocity, self.velocity_cutoff_Hz)
 
     @property
     def resolution(self) -> float:
@@ -83,20 +184,6 @@ class SensorConfig:
         """Coefficient array of the compiled `sense` kernel for period ``dt`` [s] (read-only)."""
         return _coefficients(self, float(dt))
 
-    def _coefficients(self, dt: float) -> np.ndarray:
-        pd = np.zeros(5)
-        if self.velocity == "pseudo":
-            if self.velocity_cutoff_Hz >= 0.5 / dt:
-                raise ParameterError(
-                    f"velocity_cutoff_Hz = {self.velocity_cutoff_Hz} Hz must be below the "
-                    f"Nyquist frequency {0.5 / dt:g} Hz"
-                )
-            tau_p = 1.0 / (2.0 * math.pi * self.velocity_cutoff_Hz)
-            pd = tustin([1.0, 0.0], [tau_p, 1.0], dt)
-        coef = np.concatenate(([self.resolution, _VELOCITY_MODES[self.velocity], dt], pd))
-        coef.flags.writeable = False
-        return coef
-
     @staticmethod
     def initial_state() -> np.ndarray:
         """A fresh state for `sense` (initialised on the first sample)."""
@@ -105,7 +192,10 @@ class SensorConfig:
 
 @functools.lru_cache(maxsize=64)
 def _coefficients(config: SensorConfig, dt: float) -> np.ndarray:
-    return config._coefficients(dt)
+    mode = VEL_IDEAL if config.velocity == "ideal" else VEL_ESTIMATED
+    coef = np.concatenate(([config.resolution, mode], config.estimator.coefficients(dt)))
+    coef.flags.writeable = False
+    return coef
 
 
 @kernel_inline
@@ -116,31 +206,20 @@ def sense(coef: np.ndarray, state: np.ndarray, xs: np.ndarray, y: np.ndarray) ->
     angle sample (velocity 0 if estimated, true velocity if ideal).
     """
     q = coef[0]
-    mode = int(coef[1])
     th_M = quantize(xs[0], q)
     th_L = quantize(xs[1], q)
     y[0] = th_M
     y[1] = th_L
-    if mode == VEL_IDEAL:
+    if coef[1] == VEL_IDEAL:
         y[2] = xs[2]
         y[3] = xs[3]
         return
-    pd = coef[3:8]
-    if state[0] == 0.0:
+    if state[0] == 0.0:  # at rest on the first sample: zero increments, zero filter state
         state[0] = 1.0
         state[1] = th_M
         state[2] = th_L
-        # Pseudo-differential at rest on a constant input: zero output.
-        state[3] = (pd[1] + pd[2]) * th_M
-        state[4] = pd[2] * th_M
-        state[5] = (pd[1] + pd[2]) * th_L
-        state[6] = pd[2] * th_L
-    if mode == VEL_BACKWARD:
-        dt = coef[2]
-        y[2] = (th_M - state[1]) / dt
-        y[3] = (th_L - state[2]) / dt
-        state[1] = th_M
-        state[2] = th_L
-    else:
-        y[2] = tf2_step(pd, state[3:5], th_M)
-        y[3] = tf2_step(pd, state[5:7], th_L)
+    g = coef[2:7]
+    y[2] = tf2_step(g, state[3:5], th_M - state[1])
+    y[3] = tf2_step(g, state[5:7], th_L - state[2])
+    state[1] = th_M
+    state[2] = th_L

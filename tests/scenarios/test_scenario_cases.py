@@ -10,7 +10,7 @@ import pytest
 from twoinertia.analysis import loop_report
 from twoinertia.compensation import tune_K_sig
 from twoinertia.design import _LDOB_GRID_HZ as LDOB_GRID_HZ
-from twoinertia.design import DEFAULT_SENSORS, MAX_MS
+from twoinertia.design import MAX_MS
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.scenarios import CASES, CaseResult, base_design, get_case
 from twoinertia.scenarios.base import STUCK_BAND_NM
@@ -129,7 +129,7 @@ def test_base_design_meets_the_margin_rule_in_both_modes() -> None:
     assert d.f_ldob_Hz in LDOB_GRID_HZ
     linear = p.replace(eps=0.0)
     for mode in ("jtc", "ltc"):
-        rep = loop_report(d.replace(mode=mode), linear, delay=True, sensors=DEFAULT_SENSORS)
+        rep = loop_report(d.replace(mode=mode), linear, delay=True, sensors=d.sensors())
         assert rep.stable
         assert rep.sensitivity_peak <= MAX_MS
     higher = [f for f in LDOB_GRID_HZ if f > d.f_ldob_Hz]
@@ -138,7 +138,7 @@ def test_base_design_meets_the_margin_rule_in_both_modes() -> None:
             d.replace(mode="ltc", f_ldob_Hz=min(higher)),
             linear,
             delay=True,
-            sensors=DEFAULT_SENSORS,
+            sensors=d.sensors(),
         )
         assert not (rep.stable and rep.sensitivity_peak <= MAX_MS)
 

@@ -39,9 +39,9 @@ import numpy as np
 import scipy.signal
 from numpy.typing import NDArray
 
-from twoinertia.engine import Measurement, VelocityPI, n_steps, simulate_plant
+from twoinertia.engine import VelocityPI, n_steps, simulate_plant
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
-from twoinertia.sensors import SensorConfig
+from twoinertia.sensors import SensorConfig, quantize_angles
 
 __all__ = ["backlash_experiment", "excitation_signal", "frf_experiment"]
 
@@ -51,13 +51,6 @@ EXCITATIONS = ("multisine", "chirp")
 FRF_LOOP_HZ = 3.0
 # Velocity-loop bandwidth of the backlash experiment, on the motor inertia alone [Hz].
 BACKLASH_LOOP_HZ = 30.0
-
-
-def _encoder(theta: NDArray[np.float64], bits: int | None) -> NDArray[np.float64]:
-    if bits is None:
-        return theta.copy()
-    q = 2.0 * math.pi / 2.0**bits
-    return q * np.round(theta / q)
 
 
 def excitation_signal(
@@ -186,10 +179,11 @@ def frf_experiment(
 
     Notes
     -----
-    Velocity loop: ``T_M = preload_Nm + K_p e + K_i I`` with ``e = -omega_M``
+    Velocity loop: `twoinertia.engine.VelocityPI` with ``e = -omega_M``
     (backward difference of the encoder angle), ``K_p = (J_M + J_L) w_c``,
-    ``K_i = K_p w_c / 4``, ``w_c = 2 pi FRF_LOOP_HZ``, the preload as
-    feedforward, then plus excitation and noise.
+    ``K_i = K_p w_c / 4``, ``w_c = 2 pi FRF_LOOP_HZ``; the preload (as
+    feedforward), the excitation and the noise are added to its output
+    (``T_M_add``).
     """
     check_nonnegative("noise_Nm", noise_Nm, "N m")
     check_nonnegative("preload_Nm", preload_Nm, "N m")
@@ -208,18 +202,19 @@ def frf_experiment(
     w_c = 2.0 * math.pi * FRF_LOOP_HZ
     K_p = (params.J_M + params.J_L) * w_c
     K_i = K_p * w_c / 4.0
-    state = {"I": 0.0}
-
-    def controller(k: int, t: float, y: Measurement) -> float:
-        e = -y.omega_M
-        T = preload_Nm + K_p * e + K_i * state["I"] + u[k]
-        state["I"] += dt * e
-        return T
-
     # Start at the preloaded contact equilibrium, shaft twisted by eps + preload/K.
     x0 = (params.eps + preload_Nm / params.K, 0.0, 0.0, 0.0)
     sensors = SensorConfig(encoder_bits=encoder_bits, velocity="backward")
-    tr = simulate_plant(params, controller, duration, dt, T_Lm=-preload_Nm, x0=x0, sensors=sensors)
+    tr = simulate_plant(
+        params,
+        VelocityPI(K_p=K_p, K_i=K_i, omega_ref=0.0),
+        duration,
+        dt,
+        T_Lm=-preload_Nm,
+        x0=x0,
+        sensors=sensors,
+        T_M_add=preload_Nm + u,
+    )
     if params.eps > 0.0 or params.c_contact > 0.0:
         lost = np.flatnonzero(tr.T_s <= 0.0)
         if lost.size or tr.events:
@@ -232,8 +227,8 @@ def frf_experiment(
     return {
         "t": tr.t,
         "tau_M": tr.T_M.copy(),
-        "theta_M": _encoder(tr.theta_M, encoder_bits),
-        "theta_L": _encoder(tr.theta_L, encoder_bits),
+        "theta_M": quantize_angles(tr.theta_M, encoder_bits),
+        "theta_L": quantize_angles(tr.theta_L, encoder_bits),
         "T_s": tr.T_s.copy(),
         "T_Lm": tr.T_Lm.copy(),
     }
@@ -316,8 +311,8 @@ def backlash_experiment(
     return {
         "t": tr.t,
         "tau_M": tr.T_M.copy(),
-        "theta_M": _encoder(tr.theta_M, encoder_bits),
-        "theta_L": _encoder(tr.theta_L, encoder_bits),
+        "theta_M": quantize_angles(tr.theta_M, encoder_bits),
+        "theta_L": quantize_angles(tr.theta_L, encoder_bits),
         "T_s": tr.T_s.copy(),
         "T_Lm": tr.T_Lm.copy(),
         "omega_ref": w_ref,

@@ -266,7 +266,7 @@ def base_design(params: PlantParams) -> ControllerDesign:
     It picks the velocity loop, DOB, torque PI and the LDOB cutoff (checked in
     the load-side torque mode too) by the margin rule of `twoinertia.design`,
     for the bench's loop: one-sample delay and 500 Hz pseudo-differential
-    velocities (`twoinertia.design.DEFAULT_SENSORS`). The ideal simulations use
+    velocities (the design's `ControllerDesign.velocity`). The ideal simulations use
     the same controller, so ideal and bench cases compare like with like.
     """
     return design_controller(params, delay=True)
