@@ -7,35 +7,36 @@ import math
 import numpy as np
 import pytest
 
+from conftest import (
+    BENCH_A,
+    BENCH_A_KI,
+    BENCH_A_KP,
+    DT,
+    TABLE_I,
+    bench_a_omega_ref,
+    bench_a_pi,
+)
 from twoinertia.engine import (
+    LinearController,
     Measurement,
-    SimulationError,
     TorqueInput,
     Trace,
     VelocityPI,
+    plant_iosystem,
+    plant_x0,
     simulate_plant,
 )
+from twoinertia.errors import SimulationError
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.sensors import SensorConfig, quantize
 
-DT = 5e-4
-P = PlantParams()
+P = TABLE_I
 N = 1000
 W_REF = 10.0 * np.sin(2.0 * np.pi * 2.0 * np.arange(N) * DT)
 SIGNALS = ("theta_M", "theta_L", "omega_M", "omega_L", "T_s", "T_M", "T_Lm", "d_L")
 
 
-def pi_controller(w_ref: np.ndarray, K_p: float = 0.2, K_i: float = 2.0, dt: float = DT):
-    """The same law as VelocityPI, written as a callable (BENCH-A)."""
-    integral = [0.0]
-
-    def controller(k: int, t: float, y: Measurement) -> float:
-        e = w_ref[k] - y.omega_M
-        T_M = K_p * e + K_i * integral[0]
-        integral[0] += dt * e
-        return T_M
-
-    return controller
+pi_controller = bench_a_pi
 
 
 class Recorder:
@@ -311,3 +312,101 @@ def test_pseudo_velocity_converges_to_a_constant_true_speed(bits: int | None) ->
     bound = 2.0 * q / (2.0 * tau + DT) + 1e-9 * w
     for i in (2, 3):
         assert np.max(np.abs(y[k0:, i] - w)) <= bound
+
+
+# --------------------------------------------------------------------------- python-control bridge
+
+
+def _bench_a_pi_tf():
+    """BENCH-A's C(z) = K_p + K_i dt / (z - 1) on omega_M, built with python-control."""
+    import control
+
+    return control.tf([BENCH_A_KP, BENCH_A_KI * DT - BENCH_A_KP], [1.0, -1.0], DT)
+
+
+def test_python_control_controller_runs_compiled_and_equals_velocity_pi() -> None:
+    """The same C(z) as a TransferFunction, a StateSpace and VelocityPI give the same run.
+
+    Reference: VelocityPI (the forward-rectangular PI of BENCH-A). The realisations
+    differ, so agreement is to rounding, not bit for bit.
+    """
+    import control
+
+    w = bench_a_omega_ref(N)
+    ref = simulate_plant(BENCH_A, VelocityPI(BENCH_A_KP, BENCH_A_KI, w), N * DT)
+    tf = _bench_a_pi_tf()
+    for sys_ in (tf, control.ss(tf)):
+        tr = simulate_plant(BENCH_A, LinearController(sys_, reference=w), N * DT)
+        np.testing.assert_allclose(tr.T_M, ref.T_M, rtol=0, atol=1e-10 * np.max(np.abs(ref.T_M)))
+        np.testing.assert_allclose(tr.T_s, ref.T_s, rtol=0, atol=1e-10 * np.max(np.abs(ref.T_s)))
+
+
+def test_python_control_system_passed_directly_regulates_to_zero() -> None:
+    """simulate_plant accepts the system itself (reference 0): a moving start is braked."""
+    tr = simulate_plant(TABLE_I, _bench_a_pi_tf(), 2000 * DT, x0=(0.0, 0.0, 5.0, 5.0))
+    assert abs(tr.omega_M[-1]) < 0.05 * 5.0
+    assert np.all(np.isfinite(tr.T_M))
+
+
+def test_named_inputs_select_the_measurement() -> None:
+    """A position P controller on theta_L (input named theta_L) holds the load at 0.1 rad."""
+    import control
+
+    K = control.ss([], [], [], [[2.0]], DT, inputs=["theta_L"], outputs=["T_M"])
+    tr = simulate_plant(TABLE_I.replace(eps=0.0), LinearController(K, reference=0.1), 4000 * DT)
+    # Type-0 loop: steady error e = D_total w / K_P is zero at rest; settles near 0.1 rad.
+    assert abs(tr.theta_L[-1] - 0.1) < 5e-3
+
+
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda c: c.tf([1.0], [1.0, 1.0]), "continuous-time"),
+        (lambda c: c.tf([1.0], [1.0, -0.5], 1e-3), "dt = 0.001"),
+        (lambda c: c.ss([], [], [], [[1.0], [2.0]], DT), "2 outputs"),
+        (
+            lambda c: c.frd([1.0, 2.0], [1.0, 10.0]),
+            "FrequencyResponseData",
+        ),
+        (
+            lambda c: c.ss([], [], [], [[1.0, 1.0]], DT, inputs=["a", "b"]),
+            "named after the measurements",
+        ),
+    ],
+    ids=["continuous", "wrong-dt", "two-outputs", "frd", "unnamed-mimo"],
+)
+def test_unusable_python_control_objects_get_a_clear_error(make, match: str) -> None:
+    import control
+
+    with pytest.raises(ParameterError, match=match):
+        simulate_plant(TABLE_I, make(control), 100 * DT)
+
+
+def test_plant_as_nonlinear_iosystem_equals_the_engine() -> None:
+    """control.interconnect(plant_iosystem, C(z), e = r - omega_M) reproduces BENCH-A.
+
+    Reference: simulate_plant with VelocityPI; python-control steps the same
+    plant_advance kernel through its own interconnection code.
+    """
+    import control
+
+    n = 400
+    w = bench_a_omega_ref(n)
+    ref = simulate_plant(BENCH_A, VelocityPI(BENCH_A_KP, BENCH_A_KI, w), n * DT)
+    plant = plant_iosystem(BENCH_A, DT)
+    pi = _bench_a_pi_tf()
+    C = control.tf(pi.num, pi.den, DT, inputs="e", outputs="T_M", name="C")
+    err = control.summing_junction(inputs=["r", "-omega_M"], output="e", dt=DT, name="err")
+    loop = control.interconnect(
+        [plant, C, err],
+        inplist=["r", "plant.T_ext"],
+        inputs=["r", "T_ext"],
+        outlist=["plant.T_s", "C.T_M"],
+        outputs=["T_s", "T_M"],
+        dt=DT,
+        check_unused=False,
+    )
+    x0 = np.concatenate([plant_x0(BENCH_A), np.zeros(loop.nstates - 5)])
+    res = control.input_output_response(loop, np.arange(n) * DT, np.vstack([w, np.zeros(n)]), X0=x0)
+    T_s = np.asarray(res.outputs)[0]
+    np.testing.assert_allclose(T_s, ref.T_s, rtol=0, atol=1e-10 * np.max(np.abs(ref.T_s)))

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.signal import cont2discrete
 
+from conftest import BENCH_A, DT, bench_a_pi
 from twoinertia.params import PlantParams
 from twoinertia.reference import (
     MODE_FREE,
@@ -16,7 +17,6 @@ from twoinertia.reference import (
     simulate_plant_reference,
 )
 
-DT = 5e-4
 # solve_ivp at rtol=1e-11 against the matrix-exponential ZOH map: both are
 # accurate to ~1e-12, so 1e-9 leaves room for accumulation over 1000 steps.
 RTOL_ZOH = 1e-9
@@ -27,20 +27,8 @@ RTOL_ENERGY = 1e-9
 # far below eps = 6e-3 rad.
 ATOL_EVENT_RAD = 1e-12
 
-BENCH_A = PlantParams(J_M=1.05e-3, J_L=1.05e-3, D_M=1.0e-2, D_L=1.0e-2, K=99.0, eps=6.0e-3)
 
-
-def _pi(w_ref: np.ndarray, K_p: float = 0.2, K_i: float = 2.0, dt: float = DT):
-    """BENCH-A PI on omega_M: forward-rectangular integral updated after the output."""
-    integral = [0.0]
-
-    def controller(k: int, t: float, y: Measurement) -> float:
-        e = w_ref[k] - y.omega_M
-        T_M = K_p * e + K_i * integral[0]
-        integral[0] += dt * e
-        return T_M
-
-    return controller
+_pi = bench_a_pi
 
 
 def _energy(p: PlantParams, res: dict[str, np.ndarray]) -> np.ndarray:

@@ -55,6 +55,8 @@ __all__ = [
     "TorqueInput",
     "Trace",
     "VelocityPI",
+    "plant_iosystem",
+    "plant_x0",
     "simulate",
     "simulate_plant",
 ]
@@ -778,4 +780,69 @@ def simulate(
         servo=servo,
         delay=delay,
         T_M_add=T_M_noise,
+    )
+
+
+# --------------------------------------------------------------------------- python-control
+
+
+def plant_x0(
+    params: PlantParams, x0: tuple[float, float, float, float] | None = None
+) -> np.ndarray:
+    """Initial state ``[theta_M, theta_L, omega_M, omega_L, location]`` for `plant_iosystem`."""
+    return np.array(initial_state(params, x0)[:5])
+
+
+def plant_iosystem(params: PlantParams, dt: float = 5e-4, *, name: str = "plant") -> Any:
+    """The exact backlash plant as a discrete python-control ``NonlinearIOSystem``.
+
+    One update is one period of the exact event-located propagation
+    (`twoinertia.plant.plant_advance`) with the inputs held, so
+    ``control.interconnect`` and ``control.input_output_response`` simulate
+    the same plant as `simulate_plant` (slower: Python calls per sample).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+    dt : float
+        Sampling period [s].
+    name : str
+        System name in interconnections.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``T_M``, ``T_ext`` (= ``T_Lm - d_L``) [N m]; outputs ``theta_M``,
+        ``theta_L`` [rad], ``omega_M``, ``omega_L`` [rad/s], ``T_s`` [N m];
+        states the four of `twoinertia.model` plus the contact location (an
+        integer code; start from `plant_x0`).
+    """
+    import control
+
+    tab = plant_table(params, dt)
+    work = initial_state(params)
+
+    def _load(x: np.ndarray) -> np.ndarray:
+        work[:5] = x[:5]
+        return work
+
+    def update(t: float, x: np.ndarray, u: np.ndarray, p: Any) -> np.ndarray:
+        xs = _load(x)
+        if plant_advance(tab, xs, float(u[0]), float(u[1])) < 0:
+            raise SimulationError(f"contact chatter at t = {t:.6g} s; add c_contact or reduce dt")
+        return xs[:5].copy()
+
+    def output(t: float, x: np.ndarray, u: np.ndarray, p: Any) -> np.ndarray:
+        xs = _load(x)
+        return np.array([xs[0], xs[1], xs[2], xs[3], joint_torque(tab, xs)])
+
+    return control.NonlinearIOSystem(
+        update,
+        output,
+        inputs=["T_M", "T_ext"],
+        outputs=["theta_M", "theta_L", "omega_M", "omega_L", "T_s"],
+        states=["theta_M", "theta_L", "omega_M", "omega_L", "location"],
+        dt=dt,
+        name=name,
     )
