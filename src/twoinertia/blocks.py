@@ -46,7 +46,7 @@ import numpy as np
 
 from twoinertia._jit import kernel
 from twoinertia.discretize import N_COEF as TF2_COEF
-from twoinertia.discretize import to_control, tustin
+from twoinertia.discretize import filtered_model, to_control, tustin
 from twoinertia.errors import ParameterError
 from twoinertia.params import check_finite, check_nonnegative, check_positive
 
@@ -61,6 +61,7 @@ __all__ = [
     "DiscreteTF",
     "LowPass1",
     "LowPass2",
+    "LowPassedModel",
     "PseudoDifferential",
     "tf2_step",
     "p_step",
@@ -342,7 +343,8 @@ class DiscreteTF(_TF2Block):
 class LowPass1(_TF2Block):
     """First-order low-pass ``1/(s/w + 1)``, ``w = 2 pi cutoff_Hz``, Tustin.
 
-    Used for the paper's ``Q``, ``Q_RFOB`` and ``Q_FF`` (Fig. 7).
+    Used for the paper's ``Q`` and ``Q_RFOB`` (Fig. 7), the reference filter and
+    the torque sensor.
 
     Parameters
     ----------
@@ -350,10 +352,15 @@ class LowPass1(_TF2Block):
         Cut-off frequency [Hz], in (0, 1/(2 dt)).
     dt : float
         Sampling period [s], > 0.
+    prewarp : bool
+        Prewarp the Tustin map at the cut-off, so that the discrete filter is
+        exactly -3 dB there (without, a 400 Hz filter at 2 kHz has its -3 dB
+        point at 357 Hz).
     """
 
     cutoff_Hz: float
     dt: float
+    prewarp: bool = False
     coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -362,7 +369,45 @@ class LowPass1(_TF2Block):
         w = 2.0 * math.pi * f
         object.__setattr__(self, "dt", dt)
         object.__setattr__(self, "cutoff_Hz", f)
-        object.__setattr__(self, "coef", _frozen(tustin([1.0], [1.0 / w, 1.0], dt)))
+        coef = tustin([1.0], [1.0 / w, 1.0], dt, f if self.prewarp else None)
+        object.__setattr__(self, "coef", _frozen(coef))
+
+
+@dataclass(frozen=True)
+class LowPassedModel(_TF2Block):
+    """A first-order model through a first-order low-pass, ``(m1 s + m0) / (s/w + 1)``.
+
+    The observers' ``Q (J_n s + D_n)`` and the velocity feed-forward
+    ``Q_FF (J_Mn s + D_Mn)`` of Fig. 7. Discretized by
+    `twoinertia.discretize.filtered_model`: with ``prewarp`` only the low-pass
+    corner is prewarped and the model's ``s`` keeps its exact low-frequency gain.
+
+    Parameters
+    ----------
+    m1, m0 : float
+        Model coefficients (e.g. ``J_n`` [kg m^2] and ``D_n`` [N m s/rad]).
+    cutoff_Hz : float
+        Low-pass corner [Hz], in (0, 1/(2 dt)).
+    dt : float
+        Sampling period [s], > 0.
+    prewarp : bool
+        Prewarp the corner (see `LowPass1`).
+    """
+
+    m1: float
+    m0: float
+    cutoff_Hz: float
+    dt: float
+    prewarp: bool = False
+    coef: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        dt = check_positive("dt", self.dt, "s")
+        f = _check_below_nyquist("cutoff_Hz", self.cutoff_Hz, dt)
+        m1, m0 = check_finite("m1", self.m1), check_finite("m0", self.m0)
+        object.__setattr__(self, "dt", dt)
+        object.__setattr__(self, "cutoff_Hz", f)
+        object.__setattr__(self, "coef", _frozen(filtered_model([m1, m0], f, dt, self.prewarp)))
 
 
 @dataclass(frozen=True)
@@ -411,11 +456,15 @@ class PseudoDifferential(_TF2Block):
         Cut-off frequency [Hz], in (0, 1/(2 dt)). Section V uses 10 Hz.
     tau_p : float, optional
         Time constant [s], > dt/pi (cut-off below Nyquist).
+    prewarp : bool
+        Prewarp the corner of the low-pass factor; the differentiator keeps its
+        exact low-frequency gain (`twoinertia.discretize.filtered_model`).
     """
 
     dt: float
     cutoff_Hz: float | None = None
     tau_p: float | None = None
+    prewarp: bool = False
     coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -444,7 +493,7 @@ class PseudoDifferential(_TF2Block):
         object.__setattr__(self, "dt", dt)
         object.__setattr__(self, "cutoff_Hz", f)
         object.__setattr__(self, "tau_p", tau)
-        object.__setattr__(self, "coef", _frozen(tustin([1.0, 0.0], [tau, 1.0], dt)))
+        object.__setattr__(self, "coef", _frozen(filtered_model([1.0, 0.0], f, dt, self.prewarp)))
 
 
 @dataclass(frozen=True)

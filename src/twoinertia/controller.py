@@ -1,11 +1,12 @@
 """The joint-torque controller of Fig. 7 (and its load-side torque mode), composed of its blocks.
 
-One sample ``k`` of `controller_step` (inputs at ``t_k``; ``T_M_prev`` is the
-motor torque applied over ``[t_{k-1}, t_k)``)::
+One sample ``k`` of `controller_step` (inputs at ``t_k``; ``T_M_last`` and
+``T_Lm_last`` are the motor and load-side torques applied over
+``[t_{k-1}, t_k)``, which moved the velocities to their values at ``t_k``)::
 
-    d_M_hat  = DOB (T_M_prev, omega_M)                 drive-side disturbance
-    T_s_hat  = RFOB(T_M_prev, omega_M)                 joint torque (Q_RFOB, 50 Hz)
-    d_L_hat  = LDOB(T_s_hat + T_Lm, omega_L)           load disturbance (T_Lm known)
+    d_M_hat  = DOB (T_M_last, omega_M)                 drive-side disturbance
+    T_s_hat  = RFOB(T_M_last, omega_M)                 joint torque (Q_RFOB, 50 Hz)
+    d_L_hat  = LDOB(T_s_hat, T_Lm_last, omega_L)       load disturbance (T_Lm known)
     T_s_ref  = T_ref                 (joint-torque control, JTC)
              = T_ref + d_L_hat       (load-side torque control, LTC: T_ref is T_L*)
     dw_ff    = PD[ comp(inv_K T_s_ref) ]                FF: 1/K, inverse model, s/(tau_p s+1)
@@ -15,9 +16,17 @@ motor torque applied over ``[t_{k-1}, t_k)``)::
 
 The load-side torque is defined as ``T_L = T_s - d_L``: the torque that drives
 the load apart from the (known) load-side servo command, so LTC makes
-``T_s - d_L`` follow ``T_ref``. Anti-windup: when ``T_M`` saturates, the torque
-PI stops integrating in that direction (``freeze``); the observers see the
-torque actually applied, so they do not wind up.
+``T_s - d_L`` follow ``T_ref``.
+
+Timing. Without a computation delay the command ``T_M,k`` is applied over
+``[t_k, t_{k+1})``, so ``T_M_last = T_M,k-1``. With the one-sample delay of
+the bench (``ControllerDesign.delay``) it is applied one period later, so the
+torque that acted over ``[t_{k-1}, t_k)`` is ``T_M,k-2``: the controller keeps
+both registers and feeds DOB and RFOB the one actually applied. ``T_Lm`` is
+applied without delay (the load-side servo), ``T_Lm_last = T_Lm,k-1``.
+Anti-windup: when the torque applied over the last period was saturated, the
+torque PI stops integrating in that direction (``freeze``); the observers see
+the torque actually applied, so they do not wind up.
 
 Composition
 -----------
@@ -56,7 +65,16 @@ from typing import Any
 import numpy as np
 
 from twoinertia._jit import kernel
-from twoinertia.blocks import PI, DiscreteTF, Layout, PGain, PseudoDifferential, pi_step, tf2_step
+from twoinertia.blocks import (
+    PI,
+    DiscreteTF,
+    Layout,
+    LowPassedModel,
+    PGain,
+    PseudoDifferential,
+    pi_step,
+    tf2_step,
+)
 from twoinertia.compensation import (
     PAPER_SIGMOID,
     BacklashCompensation,
@@ -64,13 +82,18 @@ from twoinertia.compensation import (
     tune_K_sig,
 )
 from twoinertia.errors import ParameterError
-from twoinertia.observers import TorqueObserver, observer_step
+from twoinertia.observers import (
+    LoadDisturbanceObserver,
+    TorqueObserver,
+    ldob_step,
+    observer_step,
+)
 from twoinertia.params import PlantParams, check_positive
 from twoinertia.sensors import SensorConfig, VelocityEstimator
 
 __all__ = ["BLOCK_SIGNALS", "COEF", "OUT", "STATE", "ControllerDesign", "controller_step"]
 
-_N_OPTIONS = 4  # [ff_on, fb_on, ltc, T_max]
+_N_OPTIONS = 5  # [ff_on, fb_on, ltc, T_max, delay]
 
 COEF = Layout(
     [
@@ -78,7 +101,7 @@ COEF = Layout(
         ("Q_FF", DiscreteTF.N_COEF),
         ("DOB", TorqueObserver.N_COEF),
         ("RFOB", TorqueObserver.N_COEF),
-        ("LDOB", TorqueObserver.N_COEF),
+        ("LDOB", LoadDisturbanceObserver.N_COEF),
         ("PD", PseudoDifferential.N_COEF),
         ("PI", PI.N_COEF),
         ("inv_K", PGain.N_COEF),
@@ -88,25 +111,29 @@ COEF = Layout(
 )
 """Coefficient layout of `controller_step`: the blocks' arrays, concatenated."""
 
-# The registers after the blocks' states: the first belongs to the linear dynamics
-# (the analysis probes everything before "freeze"), the rest are latest outputs.
+# The registers after the blocks' states: the first three belong to the linear
+# dynamics (the analysis probes everything before "sat_prev"), the rest are the
+# saturation flags and the latest outputs.
 _OUTPUTS = ("T_s_hat", "d_L_hat", "d_M_hat", "omega_M_ref", "dw_ff", "dw_fb", "T_s_ref")
 STATE = Layout(
     [
         ("Q_FF", DiscreteTF.N_STATE),
         ("DOB", TorqueObserver.N_STATE),
         ("RFOB", TorqueObserver.N_STATE),
-        ("LDOB", TorqueObserver.N_STATE),
+        ("LDOB", LoadDisturbanceObserver.N_STATE),
         ("PD", PseudoDifferential.N_STATE),
         ("PI", PI.N_STATE),
         ("T_M_prev", 1),
-        ("freeze", 1),
+        ("T_M_prev2", 1),
+        ("T_Lm_prev", 1),
+        ("sat_prev", 1),
+        ("sat_prev2", 1),
         *((name, 1) for name in _OUTPUTS),
     ]
 )
 """State layout of `controller_step`: the blocks' states, then the registers."""
 
-N_DYN = STATE.offset("freeze")
+N_DYN = STATE.offset("sat_prev")
 """Length of the linear dynamic part of the state (what `twoinertia.analysis` probes)."""
 STATE_SIZE = STATE.size
 OUT = {name: STATE.offset(name) for name in _OUTPUTS}
@@ -125,6 +152,7 @@ _C_COMP = COEF.offset("comp")
 _C_OPT = COEF.offset("options")
 _N_TF2 = DiscreteTF.N_COEF
 _N_OBS = TorqueObserver.N_COEF
+_N_LDOB = LoadDisturbanceObserver.N_COEF
 _N_PI = PI.N_COEF
 _S_QFF = STATE.offset("Q_FF")
 _S_DOB = STATE.offset("DOB")
@@ -134,9 +162,13 @@ _S_PD = STATE.offset("PD")
 _S_PI = STATE.offset("PI")
 _NS_TF2 = DiscreteTF.N_STATE
 _NS_OBS = TorqueObserver.N_STATE
+_NS_LDOB = LoadDisturbanceObserver.N_STATE
 _NS_PI = PI.N_STATE
 _S_TM_PREV = STATE.offset("T_M_prev")
-_S_FREEZE = STATE.offset("freeze")
+_S_TM_PREV2 = STATE.offset("T_M_prev2")
+_S_TLM_PREV = STATE.offset("T_Lm_prev")
+_S_SAT_PREV = STATE.offset("sat_prev")
+_S_SAT_PREV2 = STATE.offset("sat_prev2")
 _S_T_S_HAT = OUT["T_s_hat"]
 _S_D_L_HAT = OUT["d_L_hat"]
 _S_D_M_HAT = OUT["d_M_hat"]
@@ -148,28 +180,48 @@ _S_T_S_REF = OUT["T_s_ref"]
 
 @kernel
 def controller_step(coef, state, omega_M, omega_L, T_ref, T_Lm):
-    """One sample of the Fig. 7 controller; returns the motor torque T_M [N m].
+    """One sample of the Fig. 7 controller; returns the motor torque command T_M [N m].
 
-    ``coef`` and ``state`` follow `COEF` and `STATE`; ``state`` is updated in place.
+    Parameters
+    ----------
+    coef : numpy.ndarray
+        `ControllerDesign.coef` (layout `COEF`).
+    state : numpy.ndarray
+        Length `STATE_SIZE` (layout `STATE`), updated in place.
+    omega_M, omega_L : float
+        Measured (or estimated) velocities at ``t_k`` [rad/s].
+    T_ref : float
+        Joint-torque reference T_s* (JTC) or load-side torque reference T_L* (LTC) [N m].
+    T_Lm : float
+        Load-side motor torque applied from ``t_k`` on [N m] (0 without a servo).
+
+    Returns
+    -------
+    float
+        The saturated motor-torque command [N m] (module docstring for its timing).
     """
-    T_prev = state[_S_TM_PREV]
+    ff_on = coef[_C_OPT]
+    fb_on = coef[_C_OPT + 1]
+    ltc = coef[_C_OPT + 2]
+    T_max = coef[_C_OPT + 3]
+    if coef[_C_OPT + 4] != 0.0:  # computation delay: T_M,k-2 acted over [t_{k-1}, t_k)
+        T_last = state[_S_TM_PREV2]
+        freeze = int(state[_S_SAT_PREV2])
+    else:
+        T_last = state[_S_TM_PREV]
+        freeze = int(state[_S_SAT_PREV])
     d_M = observer_step(
-        coef[_C_DOB : _C_DOB + _N_OBS], state[_S_DOB : _S_DOB + _NS_OBS], T_prev, omega_M
+        coef[_C_DOB : _C_DOB + _N_OBS], state[_S_DOB : _S_DOB + _NS_OBS], T_last, omega_M
     )
     T_s_hat = observer_step(
-        coef[_C_RFOB : _C_RFOB + _N_OBS], state[_S_RFOB : _S_RFOB + _NS_OBS], T_prev, omega_M
+        coef[_C_RFOB : _C_RFOB + _N_OBS], state[_S_RFOB : _S_RFOB + _NS_OBS], T_last, omega_M
     )
-    d_L = observer_step(
-        coef[_C_LDOB : _C_LDOB + _N_OBS],
-        state[_S_LDOB : _S_LDOB + _NS_OBS],
-        T_s_hat + T_Lm,
+    d_L = ldob_step(
+        coef[_C_LDOB : _C_LDOB + _N_LDOB],
+        state[_S_LDOB : _S_LDOB + _NS_LDOB],
+        T_s_hat,
+        state[_S_TLM_PREV],
         omega_L,
-    )
-    ff_on, fb_on, ltc, T_max = (
-        coef[_C_OPT],
-        coef[_C_OPT + 1],
-        coef[_C_OPT + 2],
-        coef[_C_OPT + 3],
     )
     T_s_ref = T_ref + d_L if ltc != 0.0 else T_ref
     x = compensate_scalar(
@@ -186,7 +238,7 @@ def controller_step(coef, state, omega_M, omega_L, T_ref, T_Lm):
             coef[_C_PI : _C_PI + _N_PI],
             state[_S_PI : _S_PI + _NS_PI],
             T_s_ref - T_s_hat,
-            int(state[_S_FREEZE]),
+            freeze,
         )
     w_ref = dw_ff + dw_fb + omega_L
     T_M = (
@@ -194,15 +246,18 @@ def controller_step(coef, state, omega_M, omega_L, T_ref, T_Lm):
         + tf2_step(coef[_C_QFF : _C_QFF + _N_TF2], state[_S_QFF : _S_QFF + _NS_TF2], w_ref)
         + d_M
     )
-    freeze = 0.0
+    sat = 0.0
     if T_M > T_max:
         T_M = T_max
-        freeze = 1.0
+        sat = 1.0
     elif T_M < -T_max:
         T_M = -T_max
-        freeze = -1.0
-    state[_S_FREEZE] = freeze
+        sat = -1.0
+    state[_S_TM_PREV2] = state[_S_TM_PREV]
     state[_S_TM_PREV] = T_M
+    state[_S_SAT_PREV2] = state[_S_SAT_PREV]
+    state[_S_SAT_PREV] = sat
+    state[_S_TLM_PREV] = T_Lm
     state[_S_T_S_HAT] = T_s_hat
     state[_S_D_L_HAT] = d_L
     state[_S_D_M_HAT] = d_M
@@ -218,7 +273,7 @@ BLOCK_SIGNALS: dict[str, tuple[list[str], list[str]]] = {
     "Q_FF": (["omega_M_ref"], ["T_ff"]),
     "DOB": (["T_M", "omega_M"], ["d_M_hat"]),
     "RFOB": (["T_M", "omega_M"], ["T_s_hat"]),
-    "LDOB": (["T_s_hat_plus_T_Lm", "omega_L"], ["d_L_hat"]),
+    "LDOB": (["T_s_hat", "T_Lm", "omega_L"], ["d_L_hat"]),
     "PD": (["theta_ff"], ["dw_ff"]),
     "PI": (["T_s_err"], ["dw_fb"]),
     "inv_K": (["T_s_ref"], ["dtheta_ref"]),
@@ -254,9 +309,10 @@ class ControllerDesign:
     f_pd_Hz : float
         Cutoff ``1/(2 pi tau_p)`` of the FF pseudo-differential [Hz]
         (the paper lowers it to 10 Hz on the bench).
-    f_torque_Hz : float
-        Double closed-loop pole of the torque PI on ``K_n/s``:
-        ``K_p = 2 w / K_n``, ``K_i = w^2 / K_n``, ``w = 2 pi f_torque``.
+    f_torque_Hz, torque_zeta : float
+        Closed-loop poles ``s^2 + 2 zeta w s + w^2`` of the torque PI on ``K_n/s``:
+        ``K_p = 2 zeta w / K_n``, ``K_i = w^2 / K_n``, ``w = 2 pi f_torque``
+        (the paper's pole placement with a double pole is ``zeta = 1``).
     compensation : {'none', 'inverse_dead_zone', 'sigmoid'}
         Backlash inverse model in the FF.
     K_sig, a : float
@@ -267,6 +323,16 @@ class ControllerDesign:
         Joint-torque control, or load-side torque control (LDOB fed back).
     T_max : float
         Motor torque limit [N m] (inf = none).
+    delay : bool
+        The controller runs with a one-sample computation delay (its command
+        is applied one period after the sample it was computed from); DOB,
+        RFOB and the anti-windup then use the command two samples back (the
+        torque actually applied over the last period).
+    ldob_match : bool
+        Lag-match the LDOB to the RFOB (`twoinertia.observers`).
+    prewarp_above_Hz : float or None
+        Prewarp the Tustin map of every low-pass corner above this frequency
+        [Hz] (DOB, Q_FF, and any other cutoff above it); None: never.
     velocity : VelocityEstimator
         How the deployed controller (`twoinertia.realtime`, the simulated
         bench) gets omega_M, omega_L from the encoder angles; default the
@@ -289,6 +355,7 @@ class ControllerDesign:
     f_ff_Hz: float = 500.0
     f_pd_Hz: float = 100.0
     f_torque_Hz: float = 20.0
+    torque_zeta: float = 1.0
     compensation: str = "none"
     K_sig: float = PAPER_SIGMOID.K_sig
     a: float = PAPER_SIGMOID.a
@@ -296,6 +363,9 @@ class ControllerDesign:
     feedback: bool = True
     mode: str = "jtc"
     T_max: float = math.inf
+    delay: bool = False
+    ldob_match: bool = True
+    prewarp_above_Hz: float | None = 100.0
     velocity: VelocityEstimator = field(default_factory=VelocityEstimator)
     blocks: dict[str, Any] = field(init=False, repr=False, compare=False)
     coef: np.ndarray = field(init=False, repr=False, compare=False)
@@ -323,6 +393,9 @@ class ControllerDesign:
             raise ParameterError(f"mode must be 'jtc' or 'ltc', got {self.mode!r}")
         if not (isinstance(self.T_max, (int, float)) and self.T_max > 0):
             raise ParameterError(f"T_max must be > 0 N m (inf for no limit), got {self.T_max!r}")
+        check_positive("torque_zeta", self.torque_zeta)
+        if self.prewarp_above_Hz is not None:
+            check_positive("prewarp_above_Hz", self.prewarp_above_Hz, "Hz")
         blocks = self._blocks()
         parts = {name: blocks[name].coef for name in COEF.names if name in blocks}
         parts["options"] = np.array(
@@ -331,6 +404,7 @@ class ControllerDesign:
                 1.0 if self.feedback else 0.0,
                 1.0 if self.mode == "ltc" else 0.0,
                 self.T_max,
+                1.0 if self.delay else 0.0,
             ]
         )
         coef = COEF.pack(parts)
@@ -338,16 +412,39 @@ class ControllerDesign:
         object.__setattr__(self, "blocks", blocks)
         object.__setattr__(self, "coef", coef)
 
+    def prewarped(self, f_Hz: float) -> bool:
+        """Whether a corner at ``f_Hz`` [Hz] is prewarped (``prewarp_above_Hz``).
+
+        Parameters
+        ----------
+        f_Hz : float
+            A corner frequency [Hz].
+
+        Returns
+        -------
+        bool
+        """
+        return self.prewarp_above_Hz is not None and f_Hz > self.prewarp_above_Hz
+
     def _blocks(self) -> dict[str, Any]:
-        n, dt = self.nominal, self.dt
+        n, dt, warp = self.nominal, self.dt, self.prewarped
         pi = self.torque_pi
+        f_ff, f_dob, f_rfob, f_ldob = self.f_ff_Hz, self.f_dob_Hz, self.f_rfob_Hz, self.f_ldob_Hz
         return {
             "C_P": PGain(self.K_P),
-            "Q_FF": DiscreteTF((n.J_M, n.D_M), (1.0 / (2.0 * math.pi * self.f_ff_Hz), 1.0), dt),
-            "DOB": TorqueObserver(n.J_M, n.D_M, self.f_dob_Hz, dt, "DOB"),
-            "RFOB": TorqueObserver(n.J_M, n.D_M, self.f_rfob_Hz, dt, "RFOB"),
-            "LDOB": TorqueObserver(n.J_L, n.D_L, self.f_ldob_Hz, dt, "LDOB"),
-            "PD": PseudoDifferential(dt, cutoff_Hz=self.f_pd_Hz),
+            "Q_FF": LowPassedModel(n.J_M, n.D_M, f_ff, dt, warp(f_ff)),
+            "DOB": TorqueObserver(n.J_M, n.D_M, f_dob, dt, "DOB", warp(f_dob)),
+            "RFOB": TorqueObserver(n.J_M, n.D_M, f_rfob, dt, "RFOB", warp(f_rfob)),
+            "LDOB": LoadDisturbanceObserver(
+                n.J_L,
+                n.D_L,
+                f_ldob,
+                dt,
+                match_Hz=f_rfob if self.ldob_match else None,
+                prewarp=warp(f_ldob),
+                prewarp_match=warp(f_rfob),
+            ),
+            "PD": PseudoDifferential(dt, cutoff_Hz=self.f_pd_Hz, prewarp=warp(self.f_pd_Hz)),
             "PI": PI(pi["K_p"], pi["K_i"], dt),
             "inv_K": PGain(1.0 / n.K),
             "comp": BacklashCompensation(self.compensation, n.eps, self.K_sig, self.a),
@@ -362,12 +459,13 @@ class ControllerDesign:
 
     @property
     def torque_pi(self) -> dict[str, float]:
-        """Torque PI ``K_p = 2 w/K_n`` [rad/(N m s)], ``K_i = w^2/K_n`` [rad/(N m s^2)]."""
+        """Torque PI ``K_p = 2 zeta w/K_n`` [rad/(N m s)], ``K_i = w^2/K_n`` [rad/(N m s^2)]."""
         w = 2.0 * math.pi * self.f_torque_Hz
         return {
-            "K_p": 2.0 * w / self.nominal.K,
+            "K_p": 2.0 * self.torque_zeta * w / self.nominal.K,
             "K_i": w * w / self.nominal.K,
             "pole_Hz": self.f_torque_Hz,
+            "zeta": self.torque_zeta,
         }
 
     @property

@@ -18,6 +18,7 @@ all controllers by Tustin conversion at 2 kHz (Section V).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
@@ -30,7 +31,7 @@ from twoinertia.params import check_positive
 if TYPE_CHECKING:  # pragma: no cover
     import control
 
-__all__ = ["MAX_ORDER", "N_COEF", "to_control", "tustin"]
+__all__ = ["MAX_ORDER", "N_COEF", "filtered_model", "series", "to_control", "tustin"]
 
 MAX_ORDER = 2
 """Highest continuous transfer-function order the coefficient layout holds."""
@@ -124,16 +125,22 @@ def tustin(
             "change dt or the pole"
         )
 
-    coef = np.zeros(N_COEF)
     if b.size == 0:
-        return coef  # the zero transfer function
+        return np.zeros(N_COEF)  # the zero transfer function
+    return np.array(_bilinear(tuple(b.tolist()), tuple(a.tolist()), fs))
+
+
+@functools.lru_cache(maxsize=4096)
+def _bilinear(b: tuple[float, ...], a: tuple[float, ...], fs: float) -> tuple[float, ...]:
+    """`scipy.signal.bilinear` packed into the layout (cached: designs rebuild the same blocks)."""
     from scipy import signal
 
-    bz, az = signal.bilinear(b, a, fs=fs)
+    bz, az = signal.bilinear(np.array(b), np.array(a), fs=fs)
+    coef = np.zeros(N_COEF)
     n = az.size
     coef[:n] = bz[-n:] if bz.size >= n else np.pad(bz, (n - bz.size, 0))
     coef[MAX_ORDER + 1 : MAX_ORDER + n] = az[1:]
-    return coef
+    return tuple(coef.tolist())
 
 
 def _discrete_order(coef: np.ndarray) -> int:
@@ -175,3 +182,63 @@ def to_control(coef: Sequence[float] | np.ndarray, dt: float | bool) -> control.
     num = c[: n + 1]
     den = np.concatenate(([1.0], c[3 : 3 + n]))
     return control.tf(num, den, dt)
+
+
+def series(first: Sequence[float] | np.ndarray, second: Sequence[float] | np.ndarray) -> np.ndarray:
+    """The series connection of two discrete sections, as one section.
+
+    Parameters
+    ----------
+    first, second : sequence of float
+        ``[b0, b1, b2, a1, a2]`` each; the product must still be of order <= 2.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[b0, b1, b2, a1, a2]`` of ``H1(z) H2(z)`` (polynomial products in ``z^-1``).
+    """
+    c1, c2 = np.asarray(first, dtype=float), np.asarray(second, dtype=float)
+    num = np.convolve(c1[:3], c2[:3])
+    den = np.convolve(np.concatenate(([1.0], c1[3:])), np.concatenate(([1.0], c2[3:])))
+    if np.any(num[3:] != 0.0) or np.any(den[3:] != 0.0):
+        raise ParameterError("the series connection is of order > 2; split it into two sections")
+    return np.concatenate((num[:3], den[1:3]))
+
+
+def filtered_model(
+    model: Sequence[float], cutoff_Hz: float, dt: float, prewarp: bool = False
+) -> np.ndarray:
+    """Tustin of ``model(s) Q(s)``, ``Q = 1/(s/w + 1)``, with the corner of Q optionally prewarped.
+
+    The observers' ``Q (J_n s + D_n)``, the velocity FF ``Q_FF (J_Mn s + D_Mn)`` and
+    the pseudo-differential ``s Q`` are a first-order model times a low-pass.
+    Prewarping the whole product at the corner would also scale the model's
+    ``s`` at low frequency (by ``w dt/2 / tan(w dt/2)``: 0.87 at 400 Hz and 2 kHz,
+    a 13 % inertia error in a DOB). So only Q is prewarped (its -3 dB point is
+    then exactly at ``cutoff_Hz``) and the model is mapped by the plain Tustin
+    ``s = (2/dt)(1 - z^-1)/(1 + z^-1)``, whose pole at ``z = -1`` cancels the zero
+    of ``Q(z)`` there, leaving a first-order section.
+
+    Parameters
+    ----------
+    model : sequence of float
+        ``[m1, m0]`` of ``m1 s + m0`` (e.g. ``[J_n, D_n]``, or ``[1, 0]`` for ``s``).
+    cutoff_Hz : float
+        Corner of Q [Hz], below the Nyquist frequency.
+    dt : float
+        Sampling period [s].
+    prewarp : bool
+        Prewarp Q's corner.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[b0, b1, 0, a1, 0]``. Without ``prewarp`` this is `tustin` of
+        ``(m1 s + m0)/(s/w + 1)`` up to rounding.
+    """
+    m1, m0 = (float(v) for v in model)
+    w = 2.0 * math.pi * check_positive("cutoff_Hz", cutoff_Hz, "Hz")
+    q = tustin([1.0], [1.0 / w, 1.0], dt, cutoff_Hz if prewarp else None)
+    # Q(z) = q0 (1 + z^-1)/(1 + a1 z^-1); model(z) = (2 m1/dt (1 - z^-1) + m0 (1 + z^-1))/(1 + z^-1)
+    k = 2.0 * m1 / dt
+    return np.array([q[0] * (k + m0), q[0] * (m0 - k), 0.0, q[3], 0.0])
