@@ -56,7 +56,7 @@ from twoinertia.errors import DesignError
 from twoinertia.params import PlantParams
 from twoinertia.sensors import SensorConfig
 
-__all__ = ["MAX_MS", "check_design", "design_controller"]
+__all__ = ["MAX_MS", "check_design", "design_controller", "design_summary"]
 
 MAX_MS = 3.0  # sensitivity peak: guarantees GM >= 3.5 dB and PM >= 19 deg (disk)
 
@@ -199,3 +199,73 @@ def _fit_ldob(
         if rep.stable and rep.sensitivity_peak <= MAX_MS:
             return cand
     return None
+
+
+def design_summary(
+    design: ControllerDesign,
+    params: PlantParams | None = None,
+    *,
+    delay: bool = True,
+    sigmoid_a: float | None = None,
+) -> dict[str, Any]:
+    """Everything ``twoinertia design`` reports about ``design``, JSON-ready.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The designed controller; its loop is analysed with its own velocity
+        estimator (``design.velocity``).
+    params : PlantParams, optional
+        Plant the loop is analysed on (default ``design.nominal``).
+    delay : bool
+        Analyse with the one-sample computation delay.
+    sigmoid_a : float, optional
+        Steepness ``a`` [1/rad] of the sigmoid model tuned for ``params.eps``
+        by the Section VI rule (default that of the paper's preset).
+
+    Returns
+    -------
+    dict
+        ``params``, ``design``, ``torque_pi``, ``velocity``, ``observers``,
+        ``filters``, ``loop`` (the `loop_report` with the analysis settings:
+        delay, velocity method and pseudo-differential cutoff), ``sigmoid``
+        (the tuned model) and ``sigmoid_paper_preset``; SI units, frequencies
+        in Hz.
+    """
+    from twoinertia.compensation import PAPER_SIGMOID, SigmoidModel
+
+    params = params or design.nominal
+    rep = loop_report(design, params, delay, design.sensors())
+    sig = SigmoidModel.tuned(params.eps, PAPER_SIGMOID.a if sigmoid_a is None else sigmoid_a)
+    velocity = design.velocity
+    return {
+        "params": params.to_dict(),
+        "design": design.to_dict(),
+        "torque_pi": design.torque_pi,
+        "velocity": {"K_P": design.K_P, "f_vel_Hz": design.f_vel_Hz, "f_dob_Hz": design.f_dob_Hz},
+        "observers": {
+            "f_dob_Hz": design.f_dob_Hz,
+            "f_rfob_Hz": design.f_rfob_Hz,
+            "f_ldob_Hz": design.f_ldob_Hz,
+        },
+        "filters": {"f_ff_Hz": design.f_ff_Hz, "f_pd_Hz": design.f_pd_Hz, "tau_p": design.tau_p},
+        "loop": {
+            **rep.to_dict(),
+            "computation_delay": delay,
+            "velocity": velocity.method,
+            "velocity_cutoff_Hz": velocity.cutoff_Hz if velocity.method == "pseudo" else None,
+        },
+        "sigmoid": {
+            "K_sig": sig.K_sig,
+            "a": sig.a,
+            "x1": sig.x1,
+            "intercept": sig.intercept,
+            "eps": params.eps,
+        },
+        "sigmoid_paper_preset": {
+            "K_sig": PAPER_SIGMOID.K_sig,
+            "a": PAPER_SIGMOID.a,
+            "x1": PAPER_SIGMOID.x1,
+            "intercept": PAPER_SIGMOID.intercept,
+        },
+    }

@@ -8,6 +8,7 @@ Welch's H1 with coherence, or periodic averaging for a periodic excitation.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -16,7 +17,7 @@ import numpy as np
 import scipy.signal
 from numpy.typing import NDArray
 
-from twoinertia.errors import LogError
+from twoinertia.errors import LogError, ParameterError
 from twoinertia.ident.logs import Log, require_duration
 
 __all__ = ["FRF", "estimate_frf"]
@@ -51,6 +52,9 @@ class FRF:
         Number of averaged segments or periods.
     method : str
         ``"welch"`` (H1 with coherence) or ``"periodic"``.
+    notes : tuple of str
+        What the estimator did to the record beyond the method (e.g. the
+        samples it dropped to keep whole periods).
     """
 
     f: NDArray[np.float64]
@@ -66,6 +70,7 @@ class FRF:
     dt: float
     n_averages: int
     method: str
+    notes: tuple[str, ...] = ()
 
     def good_band(self, threshold: float = 0.9) -> tuple[float, float]:
         """Frequency band where H_M and H_L are both well measured.
@@ -209,11 +214,45 @@ def _periodic_frf(log: Log, period: int, skip_periods: int) -> FRF:
     return FRF(f=f, dt=log.dt, n_averages=n_per, method="periodic", **out)
 
 
+def _period_samples(period_s: float, dt: float) -> int:
+    """The excitation period ``period_s`` [s] as a whole number of samples of step ``dt`` [s].
+
+    Parameters
+    ----------
+    period_s : float
+        Period of the excitation [s].
+    dt : float
+        Sampling period of the log [s].
+
+    Returns
+    -------
+    int
+        ``period_s / dt``, at least 4.
+
+    Raises
+    ------
+    ParameterError
+        If ``period_s`` is not positive and finite, or not a whole number
+        (>= 4) of sample steps (to 1e-6 relative).
+    """
+    if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and period_s > 0):
+        raise ParameterError(f"period_s must be a positive number of seconds, got {period_s!r}")
+    period = round(period_s / dt)
+    if period < 4 or abs(period_s / dt - period) > 1e-6 * period:
+        raise ParameterError(
+            f"period_s = {period_s:g} s is not a whole number (>= 4) of the log's sample steps"
+            f" dt = {dt:g} s; give the excitation's period"
+        )
+    return int(period)
+
+
 def estimate_frf(
     log: Log,
     *,
     nperseg: int | None = None,
     period: int | None = None,
+    period_s: float | None = None,
+    trim: bool = False,
     window: str = "hann",
     skip_periods: int = 1,
 ) -> FRF:
@@ -228,8 +267,16 @@ def estimate_frf(
         Default: the largest power of two giving at least 15 segments.
     period : int, optional
         Period of a periodic (multisine) excitation [samples]. If given, the
-        record must hold a whole number of periods; the periods are averaged
-        and transformed (no window, no leakage) and only excited bins are kept.
+        record must hold a whole number of periods (or see ``trim``); the
+        periods are averaged and transformed (no window, no leakage) and only
+        excited bins are kept.
+    period_s : float, optional
+        The same period in seconds [s]; it must be a whole number of the
+        log's sample steps (to 1e-6 relative, at least 4). Give ``period`` or
+        ``period_s``, not both.
+    trim : bool
+        Periodic mode: drop the samples after the last whole period instead of
+        raising; the returned ``FRF.notes`` say how many were dropped.
     window : str
         Welch window (`scipy.signal.get_window` name).
     skip_periods : int
@@ -243,7 +290,10 @@ def estimate_frf(
     ------
     LogError
         If the record is too short for the requested resolution (the message
-        says how long it must be) or not a whole number of periods.
+        says how long it must be) or, without ``trim``, not a whole number of
+        periods.
+    ParameterError
+        For a bad ``period_s``, or both ``period`` and ``period_s``.
 
     Notes
     -----
@@ -255,6 +305,16 @@ def estimate_frf(
     ratio of the period-averaged spectra, its noise the scatter of the
     per-period residuals ``Y_p - H U_p``.
     """
-    if period is not None:
+    if period_s is not None:
+        if period is not None:
+            raise ParameterError("give the excitation period as period or period_s, not both")
+        period = _period_samples(period_s, log.dt)
+    if period is None:
+        return _welch_frf(log, nperseg, window)
+    extra = log.n % int(period) if period >= 4 else 0  # else _periodic_frf says why
+    if not (trim and extra):
         return _periodic_frf(log, period, skip_periods)
-    return _welch_frf(log, nperseg, window)
+    frf = _periodic_frf(log.head(log.n - extra), period, skip_periods)
+    return dataclasses.replace(
+        frf, notes=(f"dropped the last {extra} samples to keep whole periods",)
+    )

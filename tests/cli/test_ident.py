@@ -14,11 +14,7 @@ import numpy as np
 import pytest
 
 from twoinertia import PlantParams, cli, load_params, save_params
-from twoinertia.ident import cli as icli
 from twoinertia.ident import write_log_csv
-
-if icli.register not in cli._EXTRA_COMMANDS:
-    cli._EXTRA_COMMANDS.append(icli.register)
 
 TRUE = PlantParams(J_M=1.6e-3, J_L=0.8e-3, K=120.0, D_M=8e-3, D_L=1.5e-2, eps=4e-3)
 F_R = math.sqrt(TRUE.K * (1 / TRUE.J_M + 1 / TRUE.J_L)) / (2 * math.pi)
@@ -68,7 +64,9 @@ def _error(capsys, argv) -> str:
     capsys.readouterr()
     assert cli.main(argv) == 2
     captured = capsys.readouterr()
-    lines = captured.err.strip().splitlines()
+    assert captured.out == ""
+    # stderr: progress lines (an experiment says what it simulates), then the one error line.
+    lines = [ln for ln in captured.err.strip().splitlines() if not ln.startswith("simulating ")]
     assert len(lines) == 1, captured.err
     assert lines[0].startswith("twoinertia: error: ")
     assert "Traceback" not in captured.err
@@ -78,9 +76,21 @@ def _error(capsys, argv) -> str:
 def test_experiment_frf_says_what_it_wrote(frf_log, capsys):
     out = frf_log.parent / "frf2.csv"
     assert cli.main(["experiment", "frf", "--out", str(out), "--duration", "2"]) == 0
-    text = capsys.readouterr().out
-    assert f"wrote {out}" in text and "4000 samples" in text
+    captured = capsys.readouterr()
+    assert f"wrote {out}" in captured.out and "4000 samples" in captured.out
+    assert f"identify with: twoinertia identify frf {out} --period-s 1" in captured.out
+    assert captured.err == "simulating FRF experiment: multisine excitation, 2 s, seed 0 ...\n"
     assert out.read_text().splitlines()[0].startswith("t,tau_M,theta_M,theta_L")
+
+
+def test_experiment_json(frf_log, capsys):
+    out = frf_log.parent / "frf3.csv"
+    argv = ["experiment", "frf", "--out", str(out), "--duration", "1", "--excitation", "chirp"]
+    res = _json(capsys, [*argv, "--seed", "4", "--json"])
+    assert res["out"] == str(out) and res["samples"] == 2000 and res["dt"] == 5e-4
+    assert (res["duration_s"], res["seed"], res["excitation"]) == (1.0, 4, "chirp")
+    assert res["columns"] == out.read_text().splitlines()[0].split(",")
+    assert res["next"] == f"twoinertia identify frf {out} --period-s 1"
 
 
 @pytest.mark.parametrize("period", [["--period-s", "1"], []], ids=["periodic", "welch"])
@@ -175,8 +185,12 @@ def test_identify_backlash_table_and_plot(backlash_log, capsys, tmp_path):
 def test_experiment_backlash_reports_separation(backlash_log, capsys):
     out = backlash_log.parent / "b2.csv"
     assert cli.main(["experiment", "backlash", "--out", str(out), "--duration", "2"]) == 0
-    text = capsys.readouterr().out
-    assert "load separated (T_s = 0)" in text and f"wrote {out}" in text
+    captured = capsys.readouterr()
+    assert "load separated (T_s = 0)" in captured.out and f"wrote {out}" in captured.out
+    assert captured.err.startswith("simulating backlash experiment: 2 s, seed 0")
+    res = _json(capsys, ["experiment", "backlash", "--out", str(out), "--duration", "2", "--json"])
+    assert 0 < res["separated_fraction"] < 1
+    assert f"{100 * res['separated_fraction']:.0f} % of the time" in captured.out
 
 
 def _copy_with(src, dst, edit):
@@ -213,25 +227,33 @@ def test_nan_cell_is_one_line(frf_log, capsys, tmp_path):
 @pytest.mark.parametrize(
     "argv, needle",
     [
-        (["identify", "frf", "{frf}", "--period-s", "0.00033"], "--period-s"),
-        (["identify", "frf", "{frf}", "--period-s", "-1"], "--period-s"),
+        (["identify", "frf", "{frf}", "--period-s", "0.00033"], "period_s = 0.00033 s"),
+        (["identify", "frf", "{frf}", "--period-s", "-1"], "period_s must be a positive"),
         (["identify", "frf", "{missing}"], "no such file"),
         (["identify", "backlash", "{frf}"], "no usable backlash traversal"),
-        (["identify", "frf", "{frf}", "--write-params", "{out}", "--eps", "-1"], "eps"),
+        (["identify", "frf", "{frf}", "--write-params", "{toml}", "--eps", "-1"], "eps"),
+        (["identify", "frf", "{frf}", "--eps", "0.004"], "add that option"),
+        (["identify", "frf", "{frf}", "--write-params", "{out}"], "ending in .toml"),
+        (["identify", "frf", "{frf}", "--plot", "{toml}"], "ending in .png"),
+        (["identify", "backlash", "{frf}", "--plot", "{nodir_png}"], "does not exist"),
         (["experiment", "frf", "--out", "{out}", "--params", "{missing}"], "parameter file"),
         (["experiment", "frf", "--out", "{out}", "--duration", "1.00003"], "duration"),
-        (["experiment", "backlash", "--out", "{nodir}"], ""),
+        (["experiment", "backlash", "--out", "{nodir}"], "--out"),
+        (["experiment", "backlash", "--out", "{toml}"], "ending in .csv"),
     ],
 )
 def test_user_errors_exit_2(frf_log, capsys, tmp_path, argv, needle):
     names = {
         "frf": str(frf_log),
         "missing": str(tmp_path / "missing.csv"),
-        "out": str(tmp_path / "out.toml"),
+        "out": str(tmp_path / "out.csv"),
+        "toml": str(tmp_path / "out.toml"),
         "nodir": str(tmp_path / "no" / "such" / "dir.csv"),
+        "nodir_png": str(tmp_path / "no" / "such" / "dir.png"),
     }
     msg = _error(capsys, [a.format(**names) for a in argv])
     assert needle in msg
+    assert list(tmp_path.iterdir()) == []  # nothing written
 
 
 def test_identify_needs_a_subcommand(capsys):

@@ -1,10 +1,8 @@
-"""Tests of the command-line interface (`twoinertia.cli`), in process and end to end."""
+"""``twoinertia analyze`` in process; the references are the closed-form frequencies of Table I."""
 
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,11 +12,11 @@ from twoinertia.cli import main
 from twoinertia.params import PlantParams, save_params
 
 # analyze reports the damped natural frequencies; for Table I they equal the
-# closed forms 69.113 Hz and 48.870 Hz (see tests/test_analysis.py).
+# closed forms sqrt(K (1/J_M + 1/J_L)) / 2 pi = 69.113 Hz and sqrt(K/J_L) / 2 pi = 48.870 Hz
+# (see tests/test_model.py).
 F_RES_HZ = 69.11
 F_ANTI_HZ = 48.87
 ATOL_HZ = 0.005
-SUBPROCESS_TIMEOUT_S = 120
 
 
 def test_analyze_json_reports_table_I_resonances(capsys: pytest.CaptureFixture[str]) -> None:
@@ -43,8 +41,10 @@ def test_analyze_reads_a_parameter_file(tmp_path: Path, capsys: pytest.CaptureFi
 
 def test_analyze_text_output(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["analyze"]) == 0
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
     assert "69.11 Hz" in out and "48.87 Hz" in out
+    assert "paper's text: resonance 71 Hz, antiresonance 57 Hz" in out
+    assert err == ""
 
 
 @pytest.mark.parametrize(
@@ -73,30 +73,3 @@ def test_bad_params_file_returns_2_with_one_line_error(
     assert lines[0].startswith("twoinertia: error: ")
     assert "bad.toml" in lines[0] and expected in lines[0]
     assert "Traceback" not in err
-
-
-def test_usage_errors_return_2(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main([]) == 2
-    assert main(["analyse"]) == 2
-    assert main(["analyze", "--frobnicate"]) == 2
-    assert "usage" in capsys.readouterr().err
-
-
-def test_version_returns_0(capsys: pytest.CaptureFixture[str]) -> None:
-    from twoinertia import __version__
-
-    assert main(["--version"]) == 0
-    assert __version__ in capsys.readouterr().out
-
-
-def test_python_m_twoinertia_analyze_end_to_end() -> None:
-    proc = subprocess.run(
-        [sys.executable, "-m", "twoinertia", "analyze", "--json"],
-        capture_output=True,
-        text=True,
-        timeout=SUBPROCESS_TIMEOUT_S,
-        check=False,
-    )
-    assert proc.returncode == 0, proc.stderr
-    data = json.loads(proc.stdout)
-    np.testing.assert_allclose(data["f_resonance_Hz"], F_RES_HZ, rtol=0, atol=ATOL_HZ)

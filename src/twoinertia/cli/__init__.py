@@ -1,0 +1,132 @@
+"""The ``twoinertia`` command line: argument parsing and printing only, no numerics.
+
+One module per command group, imported statically (a broken module fails the
+import loudly instead of removing its commands):
+
+=================  =======================================================
+module             commands
+=================  =======================================================
+`analyze`          ``analyze``: resonances and poles of the plant
+`design`           ``design``: gains, loop margins, sigmoid tuning
+`cases`            ``list``, ``run``, ``reproduce``: the paper's figures
+`ident`            ``identify {frf,backlash}``, ``experiment {frf,backlash}``
+=================  =======================================================
+
+Each command imports the numerical modules (numpy, scipy, python-control,
+numba, matplotlib) when it runs, so ``twoinertia --help`` stays light.
+Results go to stdout (one JSON object with ``--json``), progress to stderr.
+
+Exit codes: 0 success; 1 ``reproduce --strict`` with a failed claim, or an
+internal error (a bug: one line, ``--debug`` shows the traceback); 2 a user
+error (any `twoinertia.errors.TwoInertiaError`, a file that cannot be read or
+written, a bad option), as one line ``twoinertia: error: ...``; 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import sys
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+from twoinertia.cli import analyze, cases, design, ident
+from twoinertia.errors import TwoInertiaError
+
+__all__ = ["COMMANDS", "build_parser", "main"]
+
+PROG = "twoinertia"
+COMMANDS = ("analyze", "design", "list", "run", "reproduce", "identify", "experiment")
+"""The top-level commands, in the order of ``--help``."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every command.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Commands as in `COMMANDS`; each leaf sets ``func(args) -> int``.
+    """
+    from twoinertia import __version__
+
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="Joint torque control and backlash compensation for two-inertia drives.",
+        epilog="example: twoinertia run fig09_sine_invdz --set f_pd_Hz=10 --plot f.png",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module in (analyze, design, cases, ident):
+        module.register(sub)
+    return parser
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror and exc.filename is not None:
+        return f"{exc.filename}: {exc.strerror}"
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _show_warning(message: Any, category: Any, *args: Any, **kwargs: Any) -> None:
+    print(f"{PROG}: warning: {_one_line(message)}", file=sys.stderr)
+
+
+def _quiet_stdout() -> None:
+    """After a closed pipe: point stdout at /dev/null so the final flush cannot fail."""
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name.
+
+    Returns
+    -------
+    int
+        0 success, 1 failed claims with ``reproduce --strict`` or an internal
+        error, 2 a user error (one line on stderr), 130 interrupted. A closed
+        stdout pipe (``twoinertia list | head -1``) ends quietly with 0.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse printed usage and message, or --help / --version
+        return exc.code if isinstance(exc.code, int) else 2
+    try:
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            code = int(args.func(args))
+        sys.stdout.flush()  # here, not at exit: a closed pipe is caught below
+        return code
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 0
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except (TwoInertiaError, OSError) as exc:
+        if args.debug:
+            raise
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:
+        if args.debug:
+            raise
+        print(
+            f"{PROG}: internal error: {type(exc).__name__}: {_one_line(exc)}"
+            " (rerun with --debug for the traceback)",
+            file=sys.stderr,
+        )
+        return 1

@@ -1,0 +1,61 @@
+"""``twoinertia analyze``: resonance, antiresonance and poles of the linear plant (Fig. 3)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from twoinertia.cli._common import add_command, add_json, add_params, plant_params, print_json
+from twoinertia.params import PlantParams
+
+__all__ = ["register"]
+
+
+def run_analyze(args: argparse.Namespace) -> int:
+    """Print `twoinertia.model.summary` of the plant (``--json``) or a table.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``params``, ``json``.
+    """
+    from twoinertia.model import summary
+
+    params = plant_params(args.params)
+    s: dict[str, Any] = summary(params)
+    if args.json:
+        print_json(s)
+        return 0
+    units = PlantParams.units()
+    paper = s["paper_text_Hz"]
+    print("Two-inertia plant (Fig. 3)")
+    for k, v in params.to_dict().items():
+        print(f"  {k:10s} = {v:<12.6g} {units[k]}")
+    print(f"  resonance      {s['f_resonance_Hz']:8.2f} Hz  (zeta {s['zeta_resonance']:.4f})")
+    print(
+        f"  antiresonance  {s['f_antiresonance_Hz']:8.2f} Hz  (zeta {s['zeta_antiresonance']:.4f})"
+    )
+    print(
+        f"  paper's text: resonance {paper['f_resonance_Hz']:g} Hz, antiresonance"
+        f" {paper['f_antiresonance_Hz']:g} Hz (Table I gives the values above)"
+    )
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add ``analyze`` to the top-level sub-parsers.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From the top-level parser.
+    """
+    p = add_command(
+        subparsers,
+        "analyze",
+        "resonance, antiresonance and poles of the plant (Figs. 3-5)",
+        "twoinertia analyze --params bench.toml --json",
+    )
+    add_params(p)
+    add_json(p)
+    p.set_defaults(func=run_analyze)
