@@ -38,6 +38,7 @@ EXPECTED = {
     "experiment": ("frf", "backlash"),
 }
 SUBPROCESS_TIMEOUT_S = 120
+_CLI_MODULES = ("analyze", "cases", "design", "ident")
 
 
 def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
@@ -55,7 +56,7 @@ def _leaves() -> list[tuple[tuple[str, ...], argparse.ArgumentParser]]:
 
 def test_the_parser_has_exactly_the_commands() -> None:
     top = _subcommands(build_parser())
-    assert tuple(top) == tuple(EXPECTED) == twoinertia.cli.COMMANDS
+    assert tuple(top) == tuple(EXPECTED)
     for name, subs in EXPECTED.items():
         assert tuple(_subcommands(top[name])) == subs, name
 
@@ -67,6 +68,37 @@ def test_a_broken_command_module_fails_the_import(monkeypatch: pytest.MonkeyPatc
     monkeypatch.setitem(sys.modules, "twoinertia.cli.ident", None)
     with pytest.raises(ImportError, match=r"twoinertia\.cli\.ident"):
         runpy.run_path(twoinertia.cli.__file__, run_name="twoinertia_cli_probe")
+
+
+# Run in a fresh interpreter: the package's __init__ is skipped (a bare module with its
+# __path__), so only what the CLI itself imports is seen.
+_PARSER_IMPORTS = """
+import importlib.util, sys, types
+pkg = types.ModuleType("twoinertia")
+pkg.__path__ = list(importlib.util.find_spec("twoinertia").submodule_search_locations)
+pkg.__version__ = "probe"
+sys.modules["twoinertia"] = pkg
+from twoinertia.cli import build_parser
+build_parser().parse_args(["run", "fig09_sine_invdz"])
+print(" ".join(sorted(m for m in sys.modules if m.split(".")[0] in sys.argv[1:]
+                      or m.startswith("twoinertia."))))
+"""
+HEAVY = ("numpy", "scipy", "control", "matplotlib", "numba")
+LIGHT = {"twoinertia.errors", "twoinertia.params"}
+
+
+def test_building_the_parser_imports_no_numerical_module() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-c", _PARSER_IMPORTS, *HEAVY],
+        capture_output=True,
+        text=True,
+        timeout=SUBPROCESS_TIMEOUT_S,
+        check=True,
+    )
+    loaded = set(proc.stdout.split())
+    assert loaded - LIGHT == {f"twoinertia.cli.{m}" for m in ("_common", *_CLI_MODULES)} | {
+        "twoinertia.cli"
+    }
 
 
 def test_console_script_is_main() -> None:

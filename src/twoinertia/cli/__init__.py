@@ -35,11 +35,9 @@ from typing import Any
 from twoinertia.cli import analyze, cases, design, ident
 from twoinertia.errors import TwoInertiaError
 
-__all__ = ["COMMANDS", "build_parser", "main"]
+__all__ = ["build_parser", "main"]
 
 PROG = "twoinertia"
-COMMANDS = ("analyze", "design", "list", "run", "reproduce", "identify", "experiment")
-"""The top-level commands, in the order of ``--help``."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,7 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     Returns
     -------
     argparse.ArgumentParser
-        Commands as in `COMMANDS`; each leaf sets ``func(args) -> int``.
+        Each command's parser sets ``func(args) -> int``.
     """
     from twoinertia import __version__
 
