@@ -238,6 +238,10 @@ def design_summary(
     rep = loop_report(design, params, delay, design.sensors())
     sig = SigmoidModel.tuned(params.eps, PAPER_SIGMOID.a if sigmoid_a is None else sigmoid_a)
     velocity = design.velocity
+
+    def sigmoid(m: SigmoidModel) -> dict[str, float]:
+        return {k: getattr(m, k) for k in ("K_sig", "a", "x1", "intercept")}
+
     return {
         "params": params.to_dict(),
         "design": design.to_dict(),
@@ -255,17 +259,6 @@ def design_summary(
             "velocity": velocity.method,
             "velocity_cutoff_Hz": velocity.cutoff_Hz if velocity.method == "pseudo" else None,
         },
-        "sigmoid": {
-            "K_sig": sig.K_sig,
-            "a": sig.a,
-            "x1": sig.x1,
-            "intercept": sig.intercept,
-            "eps": params.eps,
-        },
-        "sigmoid_paper_preset": {
-            "K_sig": PAPER_SIGMOID.K_sig,
-            "a": PAPER_SIGMOID.a,
-            "x1": PAPER_SIGMOID.x1,
-            "intercept": PAPER_SIGMOID.intercept,
-        },
+        "sigmoid": {**sigmoid(sig), "eps": params.eps},
+        "sigmoid_paper_preset": sigmoid(PAPER_SIGMOID),
     }
