@@ -21,7 +21,7 @@ import pytest
 import twoinertia.scenarios as sc
 from twoinertia.analysis import loop_report
 from twoinertia.compensation import PAPER_SIGMOID, SigmoidModel
-from twoinertia.design import DEFAULT_SENSORS, MAX_MS
+from twoinertia.design import MAX_MS
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import REVERSAL_HALF_WINDOW_S, VIBRATION_DELAY_S
 from twoinertia.scenarios.fig04_05 import PAPER_F_ANTIRESONANCE_HZ, value_for_antiresonance
@@ -30,7 +30,8 @@ from twoinertia.scenarios.fig07 import DESIGN_LOOPS, loop_reports
 NUMBER = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 # Numbers that are names, not values: case ids, figure/section/equation numbers.
 NAME_LIKE = re.compile(
-    r"fig\d+\w*|Figs?\. [\d, ()a-z-]+|Section [IVX]+(?:-[A-Z])?|eq\. \(\d\)|Tab\. I|2 eps|\^\d|slope-1"
+    r"fig\d+\w*|Figs?\. [\d, ()a-z-]+|Section [IVX]+(?:-[A-Z])?|eq\. \(\d\)|Tab\. I"
+    r"|2 eps|\^\d|slope-1"
 )
 ROOT_RTOL = 1e-9  # brentq's xtol is 1e-12 on the log of the parameter
 MODEL_RTOL = 1e-12
@@ -138,8 +139,8 @@ def test_loop_analyses_come_from_the_case_as_loop_report_gives_them() -> None:
     direct = {
         "jtc_delay": loop_report(d, linear, True),
         "ltc_delay": loop_report(d.replace(mode="ltc"), linear, True),
-        "jtc_bench": loop_report(d, linear, True, DEFAULT_SENSORS),
-        "ltc_bench": loop_report(d.replace(mode="ltc"), linear, True, DEFAULT_SENSORS),
+        "jtc_bench": loop_report(d, linear, True, d.sensors()),
+        "ltc_bench": loop_report(d.replace(mode="ltc"), linear, True, d.sensors()),
     }
     got = loop_reports(r)
     assert list(got) == [f"loop_{n}" for n in DESIGN_LOOPS]

@@ -7,8 +7,9 @@ motor-torque input:
 
 * ``jtc_delay``, ``ltc_delay`` -- joint-torque and load-side torque control,
   ideal velocities;
-* ``jtc_bench``, ``ltc_bench`` -- the same with the bench's pseudo-differential
-  velocities (`twoinertia.design.DEFAULT_SENSORS`);
+* ``jtc_bench``, ``ltc_bench`` -- the same with the velocities the controller
+  estimates itself (`twoinertia.controller.ControllerDesign.sensors`: the
+  pseudo-differential the bench and the real-time controller run);
 * ``ltc_ldob_at_rfob_delay``, ``ltc_ldob_at_rfob_bench`` -- load-side torque
   control with the LDOB at the RFOB's cutoff (the paper states no LDOB
   cutoff), the candidate `twoinertia.design.design_controller` tries first.
@@ -53,7 +54,6 @@ DESIGN_LOOPS = ("jtc_delay", "ltc_delay", "jtc_bench", "ltc_bench")
 def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
     # The loop analysis is python-control's: imported when the case runs.
     from twoinertia.analysis import loop_report
-    from twoinertia.design import DEFAULT_SENSORS
 
     design = base_design(params)
     linear = params.replace(eps=0.0)
@@ -62,10 +62,10 @@ def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
     loops = {
         "jtc_delay": (design, None),
         "ltc_delay": (ltc, None),
-        "jtc_bench": (design, DEFAULT_SENSORS),
-        "ltc_bench": (ltc, DEFAULT_SENSORS),
+        "jtc_bench": (design, design.sensors()),
+        "ltc_bench": (ltc, ltc.sensors()),
         "ltc_ldob_at_rfob_delay": (probe, None),
-        "ltc_ldob_at_rfob_bench": (probe, DEFAULT_SENSORS),
+        "ltc_ldob_at_rfob_bench": (probe, probe.sensors()),
     }
     metrics: dict[str, float] = {"f_ldob_Hz": design.f_ldob_Hz, "f_rfob_Hz": design.f_rfob_Hz}
     data: dict[str, np.ndarray] = {}
