@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -61,6 +62,8 @@ __all__ = [
     "STATE_SIZE",
     "mode_matrices",
     "plant_table",
+    "PlantTables",
+    "plant_tables",
     "initial_state",
     "plant_advance",
     "joint_torque",
@@ -203,6 +206,109 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
     tab[_ROW_ORDER, 0] = order
     tab.flags.writeable = False
     return tab
+
+
+class PlantTables(NamedTuple):
+    """The contents of `plant_table` by name, for code generators (read-only views).
+
+    ``z = [theta_M, theta_L, omega_M, omega_L, T_M, T_ext, 1]``; modes are
+    FREE, POS, NEG (0, 1, 2); locations LOC_FREE_IN, LOC_POS, LOC_NEG,
+    LOC_FREE_OUT_POS, LOC_FREE_OUT_NEG (0..4) are a mode plus the guards watched
+    in it. Units follow from ``z``: angles [rad], velocities [rad/s], torques [N m].
+
+    Attributes
+    ----------
+    Phi : ndarray, shape (3, 4, 7)
+        ``x(t + h) = Phi[m] z(t)`` over one substep ``h`` in mode ``m``.
+    M : ndarray, shape (3, 4, 7)
+        ``dx/dt = M[m] z``.
+    G, Gd : ndarray, shape (5, 2, 7)
+        Guard ``j`` of location ``l`` is ``G[l, j] z >= 0``; its time
+        derivative is ``Gd[l, j] z``.
+    G_end, Gd_end : ndarray, shape (5, 2, 7)
+        The guard and its derivative at the end of a substep without a switch,
+        as rows on the start ``z``.
+    next_location : ndarray of int, shape (5, 2)
+        Location entered when guard ``j`` of location ``l`` crosses zero.
+    mode : ndarray of int, shape (5,)
+        Mode of each location.
+    n_guards : ndarray of int, shape (5,)
+        Number of guards watched in each location (0 for the linear plant).
+    eps, K, c_contact : float
+        The backlash half-width [rad], stiffness [N m/rad], contact damping [N m s/rad].
+    h : float
+        Substep [s]; ``dt = n_sub h``.
+    n_sub : int
+        Substeps per sampling period.
+    dt : float
+        Sampling period [s].
+    linear : bool
+        ``eps == 0`` and ``c_contact == 0``: always in contact, no guards.
+    taylor_order : int
+        Order of the Taylor polynomial of the slow (event-locating) path.
+    """
+
+    Phi: np.ndarray
+    M: np.ndarray
+    G: np.ndarray
+    Gd: np.ndarray
+    G_end: np.ndarray
+    Gd_end: np.ndarray
+    next_location: np.ndarray
+    mode: np.ndarray
+    n_guards: np.ndarray
+    eps: float
+    K: float
+    c_contact: float
+    h: float
+    n_sub: int
+    dt: float
+    linear: bool
+    taylor_order: int
+
+
+def plant_tables(params: PlantParams, dt: float = 5e-4) -> PlantTables:
+    """The table of `plant_table` unpacked into named arrays (see `PlantTables`).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+    dt : float
+        Sampling period [s], > 0.
+
+    Returns
+    -------
+    PlantTables
+        Views of the cached, read-only table: the exact numbers the compiled
+        kernels use.
+    """
+    tab = plant_table(params, dt)
+    n_loc = len(_MODE_OF_LOC)
+
+    def rows(start: int, shape: tuple[int, ...]) -> np.ndarray:
+        return tab[start : start + shape[0] * shape[1]].reshape(*shape, _NZ)
+
+    misc = tab[_ROW_MISC]
+    return PlantTables(
+        Phi=rows(_ROW_PHI, (3, 4)),
+        M=rows(_ROW_M, (3, 4)),
+        G=rows(_ROW_G, (n_loc, 2)),
+        Gd=rows(_ROW_GD, (n_loc, 2)),
+        G_end=rows(_ROW_GPHI, (n_loc, 2)),
+        Gd_end=rows(_ROW_GDPHI, (n_loc, 2)),
+        next_location=tab[_ROW_NEXT : _ROW_NEXT + 2, :n_loc].T.astype(int),
+        mode=tab[_ROW_MODE, :n_loc].astype(int),
+        n_guards=tab[_ROW_NG, :n_loc].astype(int),
+        eps=float(misc[0]),
+        K=float(misc[1]),
+        c_contact=float(misc[2]),
+        h=float(misc[3]),
+        n_sub=int(misc[4]),
+        dt=float(misc[5]),
+        linear=bool(misc[6]),
+        taylor_order=int(tab[_ROW_ORDER, 0]),
+    )
 
 
 @functools.lru_cache(maxsize=256)
