@@ -22,7 +22,7 @@ from twoinertia.plant import MAX_EVENTS_PER_STEP, TAYLOR_ORDER, plant_tables
 
 from .csource import c_array, c_double, render
 
-__all__ = ["PLANT_HEADER", "PLANT_SOURCE", "plant_c_sources", "write_plant_c"]
+__all__ = ["PLANT_HEADER", "PLANT_SOURCE", "plant_c_sources", "write_plant_c", "write_sources"]
 
 PLANT_HEADER = "twoinertia_plant.h"
 PLANT_SOURCE = "twoinertia_plant.c"
