@@ -155,6 +155,19 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from twoinertia.export import build_plant_fmu, write_plant_c
+
+    params = _params(args.params)
+    if args.format == "c":
+        paths = write_plant_c(params, args.out, args.dt)
+    else:
+        paths = [build_plant_fmu(params, args.out, args.dt)]
+    for path in paths:
+        print(path)
+    return 0
+
+
 def _build_parser() -> argparse.ArgumentParser:
     from twoinertia import __version__
 
@@ -200,6 +213,21 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--force", action="store_true", help="warn instead of failing on a weak design")
     p.set_defaults(func=_cmd_design)
+
+    p = sub.add_parser("export", help="the plant as C99 source or an FMI 2.0 co-simulation FMU")
+    formats = p.add_subparsers(dest="format", metavar="FORMAT", required=True)
+    for fmt, what, out in (
+        ("c", "C99 source twoinertia_plant.h/.c", "DIR"),
+        ("fmu", "FMI 2.0 co-simulation FMU (built with the system C compiler)", "X.fmu"),
+    ):
+        q = formats.add_parser(fmt, help=what)
+        q.add_argument("model", choices=["plant"], help="what to export")
+        q.add_argument("--params", metavar="FILE", help="plant parameters (TOML, [plant] table)")
+        q.add_argument(
+            "--dt", type=float, default=5e-4, metavar="S", help="sampling period [s] (0.0005)"
+        )
+        q.add_argument("--out", required=True, metavar=out, help=f"output {out}")
+        q.set_defaults(func=_cmd_export)
 
     for register in _registered_commands():
         register(sub)

@@ -1,4 +1,4 @@
-"""C source text: exact double literals, array initialisers and the templates.
+"""C source text: exact double literals, array initialisers, the templates, writing sources.
 
 Numbers are written with `repr`, Python's shortest string that reads back as
 the same double (the round trip `%.17g` also guarantees, in fewer digits);
@@ -12,16 +12,19 @@ engine is needed.
 from __future__ import annotations
 
 import math
+import os
 import string
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from twoinertia._files import atomic_write
 from twoinertia.errors import ParameterError
 
-__all__ = ["c_double", "c_array", "render", "template_text"]
+__all__ = ["c_double", "c_array", "render", "template_text", "write_sources"]
 
 _WIDTH = 96  # wrap array rows at this many columns
 
@@ -111,3 +114,28 @@ def render(name: str, **values: object) -> str:
         The source text.
     """
     return string.Template(template_text(name)).substitute(values)
+
+
+def write_sources(sources: Mapping[str, str], out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write ``sources`` (file name -> text) into ``out_dir``, each file atomically.
+
+    Parameters
+    ----------
+    sources : mapping
+        File name -> text.
+    out_dir : str or PathLike
+        Directory, created if missing (with its parents).
+
+    Returns
+    -------
+    list of Path
+        The written files.
+    """
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        return [atomic_write(out / name, text) for name, text in sources.items()]
+    except OSError as exc:
+        raise ParameterError(
+            f"cannot write the C sources to {out}: {exc.strerror or exc}; choose a writable --out"
+        ) from None

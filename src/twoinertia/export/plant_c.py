@@ -15,14 +15,13 @@ import os
 from pathlib import Path
 
 from twoinertia import __version__
-from twoinertia._files import atomic_write
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams
 from twoinertia.plant import MAX_EVENTS_PER_STEP, TAYLOR_ORDER, plant_tables
 
-from .csource import c_array, c_double, render
+from .csource import c_array, c_double, render, write_sources
 
-__all__ = ["PLANT_HEADER", "PLANT_SOURCE", "plant_c_sources", "write_plant_c", "write_sources"]
+__all__ = ["PLANT_HEADER", "PLANT_SOURCE", "plant_c_sources", "write_plant_c"]
 
 PLANT_HEADER = "twoinertia_plant.h"
 PLANT_SOURCE = "twoinertia_plant.c"
@@ -91,31 +90,6 @@ def plant_c_sources(params: PlantParams, dt: float = 5e-4) -> dict[str, str]:
     )
     source = render(PLANT_SOURCE, version=__version__, tables=_tables_initializer(params, dt))
     return {PLANT_HEADER: header, PLANT_SOURCE: source}
-
-
-def write_sources(sources: dict[str, str], out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write ``sources`` (file name -> text) into ``out_dir``, each file atomically.
-
-    Parameters
-    ----------
-    sources : dict
-        File name -> text.
-    out_dir : str or PathLike
-        Directory, created if missing (with its parents).
-
-    Returns
-    -------
-    list of Path
-        The written files.
-    """
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        return [atomic_write(out / name, text) for name, text in sources.items()]
-    except OSError as exc:
-        raise ParameterError(
-            f"cannot write the C sources to {out}: {exc.strerror or exc}; choose a writable --out"
-        ) from None
 
 
 def write_plant_c(
