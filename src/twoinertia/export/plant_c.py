@@ -17,7 +17,7 @@ from pathlib import Path
 from twoinertia import __version__
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams
-from twoinertia.plant import MAX_EVENTS_PER_STEP, TAYLOR_ORDER, plant_tables
+from twoinertia.plant import MAX_EVENTS_PER_STEP, TAYLOR_ORDER, PlantTables, plant_tables
 
 from .csource import c_array, c_double, render, write_sources
 
@@ -35,9 +35,8 @@ _LOCATIONS = (
 )
 
 
-def _tables_initializer(params: PlantParams, dt: float) -> str:
+def _tables_initializer(t: PlantTables) -> str:
     """The designated initialiser of ``twoinertia_plant_coef`` (one member a block)."""
-    t = plant_tables(params, dt)
     fields = [
         ("Phi", c_array(t.Phi, _MODES, 2)),
         ("M", c_array(t.M, _MODES, 2)),
@@ -88,7 +87,7 @@ def plant_c_sources(params: PlantParams, dt: float = 5e-4) -> dict[str, str]:
         max_terms=TAYLOR_ORDER + 1,
         max_events=MAX_EVENTS_PER_STEP,
     )
-    source = render(PLANT_SOURCE, version=__version__, tables=_tables_initializer(params, dt))
+    source = render(PLANT_SOURCE, version=__version__, tables=_tables_initializer(tables))
     return {PLANT_HEADER: header, PLANT_SOURCE: source}
 
 
