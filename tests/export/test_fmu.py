@@ -25,13 +25,13 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
+from conftest import DT
 from twoinertia.engine import TorqueInput, simulate_plant
 from twoinertia.errors import ParameterError
 from twoinertia.export.fmu import fmi2_headers
 from twoinertia.export.plant_fmu import build_plant_fmu
 from twoinertia.params import PlantParams
 
-DT = 5e-4
 N = 2000
 RTOL_FMU = 1e-9  # the requirement for the FMU against the Python engine
 OUTPUTS = ("theta_M", "theta_L", "omega_M", "omega_L", "T_s")

@@ -20,17 +20,14 @@ from typing import Any
 import numpy as np
 import pytest
 
+from conftest import BENCH_A, BENCH_A_KI, BENCH_A_KP, BENCH_A_N, DT, bench_a_omega_ref
 from twoinertia.engine import TorqueInput, Trace, VelocityPI, simulate_plant
 from twoinertia.export.plant_c import PLANT_HEADER, PLANT_SOURCE, write_plant_c
 from twoinertia.params import PlantParams
 from twoinertia.plant import initial_state, joint_torque, plant_advance, plant_table, plant_tables
 
-DT = 5e-4
 RTOL_C = 1e-12  # the issue's requirement: C == Python within 1e-12 relative
 STATE = ("theta_M", "theta_L", "omega_M", "omega_L", "T_s")
-# BENCH-A.md: Table I plant, eps = 6 mrad, PI on omega_M (K_p 0.2, K_i 2.0), 2 s at 2 kHz.
-BENCH_A = PlantParams(J_M=1.05e-3, J_L=1.05e-3, D_M=1.0e-2, D_L=1.0e-2, K=99.0, eps=6.0e-3)
-BENCH_A_N = 4000
 
 
 def relerr(x: np.ndarray, ref: np.ndarray) -> float:
@@ -139,8 +136,8 @@ def test_compiled_tables_equal_the_python_tables_bit_for_bit(c_plant, params) ->
 
 def test_bench_a_c_plant_equals_python_engine(c_plant) -> None:
     """BENCH-A: the C plant driven by the T_M the Python run recorded gives the same samples."""
-    w_ref = 10.0 * np.sin(2.0 * np.pi * 2.0 * np.arange(BENCH_A_N) * DT)
-    tr = simulate_plant(BENCH_A, VelocityPI(0.2, 2.0, w_ref), BENCH_A_N * DT)
+    w_ref = bench_a_omega_ref()
+    tr = simulate_plant(BENCH_A, VelocityPI(BENCH_A_KP, BENCH_A_KI, w_ref), BENCH_A_N * DT)
     y_c, counts = c_plant(BENCH_A).run(tr.T_M, np.zeros(BENCH_A_N), None)
     assert_rows_equal(y_c, trace_rows(tr))
     assert counts.sum() == tr.events >= 10
