@@ -76,10 +76,10 @@ def test_the_wrong_number_of_axes_is_a_clear_error(results) -> None:
 
 
 def test_every_plot_function_takes_ax_and_returns_a_figure() -> None:
-    names = [n for n in plots.__all__ if n.startswith("plot_")]
+    names = [n for n in paper.__all__ if n.startswith("plot_")]
     assert len(names) == len(FIGURES) + 1  # one per figure group, and plot_case
     for name in names:
-        sig = inspect.signature(getattr(plots, name))
+        sig = inspect.signature(getattr(paper, name))
         assert sig.parameters["ax"].default is None, name
         assert sig.parameters["ax"].kind is inspect.Parameter.KEYWORD_ONLY, name
         assert sig.return_annotation == "Figure", name

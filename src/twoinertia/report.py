@@ -5,7 +5,7 @@ embedded as ``data:image/png;base64`` URIs, styling is an inline ``<style>``, an
 there is no script and no external link. All text from the caller is escaped with
 :func:`html.escape`. :func:`write_metrics_json` writes the machine-readable twin.
 
-Both write atomically (`twoinertia._atomic.write_atomic`): the content goes to a
+Both write atomically (`twoinertia._files.atomic_write`): the content goes to a
 temporary file in the destination directory, which then replaces the destination
 with :func:`os.replace`, so a reader never sees a half-written file.
 """
@@ -18,13 +18,13 @@ import json
 import math
 import os
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from twoinertia._atomic import write_atomic
+from twoinertia._files import atomic_write
 from twoinertia.params import ParameterError
 
 __all__ = ["render_html", "write_metrics_json", "to_jsonable"]
@@ -106,7 +106,7 @@ def write_metrics_json(path: str | os.PathLike[str], payload: Any) -> None:
     The output is valid for any strict JSON parser.
     """
     text = json.dumps(to_jsonable(payload), indent=2, allow_nan=False, ensure_ascii=False)
-    write_atomic(path, text + "\n")
+    atomic_write(path, text + "\n")
 
 
 # --- HTML ------------------------------------------------------------------------------
@@ -175,6 +175,24 @@ def _cell(case: Mapping[str, Any], metric: str) -> str:
     return _num_td(case[metric]) if metric in case else "<td></td>"
 
 
+def _grid(
+    corner: str,
+    rows: Sequence[str],
+    columns: Sequence[str],
+    cell: Callable[[str, str], str],
+    column_class: str,
+) -> str:
+    """A table: a header row of ``columns``, then per row its name and ``cell(row, column)``."""
+    cls = f' class="{column_class}"' if column_class else ""
+    head = "".join(f"<th{cls}>{_e(c)}</th>" for c in columns)
+    body = "".join(
+        f'<tr><td class="mono">{_e(r)}</td>' + "".join(cell(r, c) for c in columns) + "</tr>"
+        for r in rows
+    )
+    head = f"<thead><tr><th>{_e(corner)}</th>{head}</tr></thead>"
+    return f"<table>{head}<tbody>{body}</tbody></table>"
+
+
 def _cases_html(cases: Mapping[str, Mapping[str, Any]]) -> str:
     if not cases:
         return "<p>No cases.</p>"
@@ -188,22 +206,9 @@ def _cases_html(cases: Mapping[str, Mapping[str, Any]]) -> str:
         title = f"Fig. {group[3:]}" if group != "other" else "Other cases"
         out.append(f'<h3 id="metrics-{_e(group)}">{_e(title)}</h3>')
         if len(columns) > _MAX_COLUMNS:  # too wide for a page: one row per metric
-            out.append("<table><thead><tr><th>metric</th>")
-            out.extend(f'<th class="mono">{_e(k)}</th>' for k in keys)
-            out.append("</tr></thead><tbody>")
-            for c in columns:
-                out.append(f'<tr><td class="mono">{_e(c)}</td>')
-                out.extend(_cell(cases[k], c) for k in keys)
-                out.append("</tr>")
+            out.append(_grid("metric", columns, keys, lambda c, k: _cell(cases[k], c), "mono"))
         else:
-            out.append("<table><thead><tr><th>case</th>")
-            out.extend(f"<th>{_e(c)}</th>" for c in columns)
-            out.append("</tr></thead><tbody>")
-            for k in keys:
-                out.append(f'<tr><td class="mono">{_e(k)}</td>')
-                out.extend(_cell(cases[k], c) for c in columns)
-                out.append("</tr>")
-        out.append("</tbody></table>")
+            out.append(_grid("case", keys, columns, lambda k, c: _cell(cases[k], c), ""))
     return "\n".join(out)
 
 
@@ -375,4 +380,4 @@ def render_html(
         f"<title>{_e(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
         f"<h1>{_e(title)}</h1>\n<nav><ul>{toc}</ul></nav>\n{body}\n</body>\n</html>\n"
     )
-    write_atomic(path, page)
+    atomic_write(path, page)

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twoinertia._atomic import write_atomic
+from twoinertia._files import atomic_write
 from twoinertia.params import ParameterError
 
 if TYPE_CHECKING:
@@ -175,4 +175,4 @@ def save_png(fig: Figure, path: str | os.PathLike[str]) -> Path:
     pathlib.Path
         The written file.
     """
-    return write_atomic(path, png_bytes(fig))
+    return atomic_write(path, png_bytes(fig))

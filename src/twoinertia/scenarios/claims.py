@@ -21,7 +21,7 @@ from typing import Any
 
 from twoinertia.params import PlantParams
 
-__all__ = ["Claim", "Metrics", "evaluate", "quantity"]
+__all__ = ["Claim", "Metrics", "at_most", "evaluate", "quantity", "versus"]
 
 Metrics = Mapping[str, Mapping[str, float]]
 """``m[case][metric]``: the metrics of the cases that ran."""
@@ -84,6 +84,37 @@ def quantity(x: float | None, unit: str = "N m", digits: int = 4) -> str:
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "NaN"
     return f"{x:.{digits}g} {unit}".rstrip()
+
+
+def versus(a: Mapping[str, float], b: Mapping[str, float], metric: str, unit: str = "N m") -> str:
+    """``"<a> vs <b>"``: one metric of two cases, as `quantity` writes them."""
+    return f"{quantity(a[metric], unit)} vs {quantity(b[metric], unit)}"
+
+
+LABELS: dict[str, tuple[str, str]] = {
+    "stuck_time_s": ("stuck time", "s"),
+    "rms_error_Nm": ("RMS error", "N m"),
+    "max_error_after_reversal_Nm": ("max error after reversal", "N m"),
+    "peak_motor_torque_at_reversal_Nm": ("peak |T_M| at reversals", "N m"),
+    "peak_motor_torque_Nm": ("peak |T_M|", "N m"),
+}
+"""How the evidence names a metric, and its unit."""
+
+
+def at_most(
+    a: Mapping[str, float], b: Mapping[str, float], factors: Mapping[str, float]
+) -> tuple[bool, str]:
+    """Whether ``a[k] <= factor * b[k]`` for every metric ``k`` of ``factors``, and the numbers.
+
+    Parameters
+    ----------
+    a, b : mapping
+        The metrics of the case judged and of the case it is compared with.
+    factors : mapping
+        Metric name (a key of `LABELS`) -> the margin factor.
+    """
+    ok = all(a[k] <= f * b[k] for k, f in factors.items())
+    return ok, "; ".join(f"{LABELS[k][0]} {versus(a, b, k, LABELS[k][1])}" for k in factors)
 
 
 def evaluate(

@@ -25,7 +25,7 @@ from twoinertia.scenarios.base import (
     step_case_ref,
     step_metrics,
 )
-from twoinertia.scenarios.claims import MORE_FACTOR, Claim, Metrics, quantity
+from twoinertia.scenarios.claims import MORE_FACTOR, Claim, Metrics, quantity, versus
 from twoinertia.scenarios.findings import Finding
 
 __all__ = ["CASES", "CLAIMS", "FINDINGS"]
@@ -67,8 +67,7 @@ def _c_fig08(m: Metrics) -> tuple[bool, str]:
         f"residual vibration (RMS of T_s - T_ref from {VIBRATION_DELAY_S:g} s after the step): "
         f"with servo {quantity(v1)}, without {quantity(v0)} "
         f"(ratio {v1 / v0 if v0 else math.inf:.3g}); "
-        f"settling time {quantity(servo['settling_time_s'], 's')} vs "
-        f"{quantity(free['settling_time_s'], 's')}"
+        f"settling time {versus(servo, free, 'settling_time_s', 's')}"
     )
 
 

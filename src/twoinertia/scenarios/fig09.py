@@ -26,7 +26,16 @@ from twoinertia.scenarios.base import (
     sine_reference,
     time_vector,
 )
-from twoinertia.scenarios.claims import BETTER, HALF, STUCK_EXTRA_S, Claim, Metrics, quantity
+from twoinertia.scenarios.claims import (
+    BETTER,
+    HALF,
+    STUCK_EXTRA_S,
+    Claim,
+    Metrics,
+    at_most,
+    quantity,
+    versus,
+)
 from twoinertia.scenarios.findings import Finding
 
 __all__ = ["CASES", "CLAIMS", "FINDINGS"]
@@ -70,25 +79,15 @@ def _c_sticks(m: Metrics) -> tuple[bool, str]:
     return ok, (
         f"stuck time per reversal: no compensation {quantity(nc['stuck_time_s'], 's')}, "
         f"linear plant {quantity(lin['stuck_time_s'], 's')}; max error after reversal "
-        f"{quantity(nc['max_error_after_reversal_Nm'])} vs "
-        f"{quantity(lin['max_error_after_reversal_Nm'])}"
+        f"{versus(nc, lin, 'max_error_after_reversal_Nm')}"
     )
 
 
 def _c_invdz(m: Metrics) -> tuple[bool, str]:
     nc, iv = m["fig09_sine_nocomp"], m["fig09_sine_invdz"]
-    ok = (
-        iv["stuck_time_s"] <= HALF * nc["stuck_time_s"]
-        and iv["rms_error_Nm"] <= BETTER * nc["rms_error_Nm"]
-        and iv["max_error_after_reversal_Nm"] <= BETTER * nc["max_error_after_reversal_Nm"]
-    )
-    return ok, (
-        f"inverse dead zone vs none: stuck time {quantity(iv['stuck_time_s'], 's')} vs "
-        f"{quantity(nc['stuck_time_s'], 's')}; RMS error {quantity(iv['rms_error_Nm'])} vs "
-        f"{quantity(nc['rms_error_Nm'])}; max error after reversal "
-        f"{quantity(iv['max_error_after_reversal_Nm'])} vs "
-        f"{quantity(nc['max_error_after_reversal_Nm'])}"
-    )
+    factors = {"stuck_time_s": HALF, "rms_error_Nm": BETTER, "max_error_after_reversal_Nm": BETTER}
+    ok, numbers = at_most(iv, nc, factors)
+    return ok, f"inverse dead zone vs none: {numbers}"
 
 
 CLAIMS = (

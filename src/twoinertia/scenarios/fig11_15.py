@@ -45,6 +45,7 @@ from twoinertia.scenarios.claims import (
     Claim,
     Metrics,
     quantity,
+    versus,
 )
 from twoinertia.scenarios.fig10 import (
     HOLD_T_L_MARGIN,
@@ -139,8 +140,7 @@ def _c_spike(m: Metrics) -> tuple[bool, str]:
         f"peak |T_M| within {REVERSAL_HALF_WINDOW_S * 1e3:g} ms of a reversal: inverse dead "
         f"zone {quantity(iv['peak_motor_torque_at_reversal_Nm'])}, none "
         f"{quantity(nc['peak_motor_torque_at_reversal_Nm'])}; max error after reversal "
-        f"{quantity(iv['max_error_after_reversal_Nm'])} vs "
-        f"{quantity(nc['max_error_after_reversal_Nm'])}"
+        f"{versus(iv, nc, 'max_error_after_reversal_Nm')}"
     )
 
 

@@ -29,7 +29,9 @@ from twoinertia.scenarios.claims import (
     Claim,
     Metrics,
     Why,
+    at_most,
     quantity,
+    versus,
 )
 from twoinertia.scenarios.fig11_15 import make_sine_bench_case
 from twoinertia.scenarios.fig16 import preset_label
@@ -66,24 +68,18 @@ CASES = (
 )
 
 
+_NO_SPIKE = {
+    "peak_motor_torque_at_reversal_Nm": HALF,
+    "peak_motor_torque_Nm": PEAK_LOWER,
+    "rms_error_Nm": NOT_WORSE,
+    "max_error_after_reversal_Nm": NOT_WORSE,
+}
+
+
 def _vs_invdz(case: str) -> Callable[[Metrics], tuple[bool, str]]:
     def check(m: Metrics) -> tuple[bool, str]:
-        sg, iv = m[case], m[INVDZ]
-        ok = (
-            sg["peak_motor_torque_at_reversal_Nm"] <= HALF * iv["peak_motor_torque_at_reversal_Nm"]
-            and sg["peak_motor_torque_Nm"] <= PEAK_LOWER * iv["peak_motor_torque_Nm"]
-            and sg["rms_error_Nm"] <= NOT_WORSE * iv["rms_error_Nm"]
-            and sg["max_error_after_reversal_Nm"] <= NOT_WORSE * iv["max_error_after_reversal_Nm"]
-        )
-        return ok, (
-            f"sigmoid vs inverse dead zone: peak |T_M| at reversals "
-            f"{quantity(sg['peak_motor_torque_at_reversal_Nm'])} vs "
-            f"{quantity(iv['peak_motor_torque_at_reversal_Nm'])}; peak |T_M| "
-            f"{quantity(sg['peak_motor_torque_Nm'])} vs {quantity(iv['peak_motor_torque_Nm'])}; "
-            f"RMS error {quantity(sg['rms_error_Nm'])} vs {quantity(iv['rms_error_Nm'])}; "
-            f"max error after reversal {quantity(sg['max_error_after_reversal_Nm'])} vs "
-            f"{quantity(iv['max_error_after_reversal_Nm'])}"
-        )
+        ok, numbers = at_most(m[case], m[INVDZ], _NO_SPIKE)
+        return ok, f"sigmoid vs inverse dead zone: {numbers}"
 
     return check
 
@@ -95,8 +91,7 @@ def _vs_none(case: str) -> Callable[[Metrics], tuple[bool, str]]:
         return ok, (
             f"RMS error: sigmoid {quantity(sg['rms_error_Nm'])}, no compensation "
             f"{quantity(nc['rms_error_Nm'])}; max error after reversal "
-            f"{quantity(sg['max_error_after_reversal_Nm'])} vs "
-            f"{quantity(nc['max_error_after_reversal_Nm'])}"
+            f"{versus(sg, nc, 'max_error_after_reversal_Nm')}"
         )
 
     return check
