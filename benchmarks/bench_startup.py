@@ -14,7 +14,8 @@ Measured in one run, each against a baseline timed in the same run:
   to the pure-Python RK4 baseline of BENCH-A (`bench_a.run_python_rk4`, median
   of ``--runs`` calls in this process; target <= 60x), with where the time goes
   (the cases, the figures, the rest: interpreter start, imports, writing) read
-  from the command's progress lines;
+  from the command's progress lines; the same ratio of CPU times (user +
+  system) is given too, as it depends less on the load of a shared machine;
 * the ``duplicates`` command's count of pairs of repeated code in ``src/``
   (target <= 5).
 
@@ -26,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import resource
 import shutil
 import statistics
 import subprocess
@@ -53,12 +55,23 @@ def _cli() -> list[str]:
     return [str(script)] if script.exists() else [sys.executable, "-m", "twoinertia"]
 
 
-def _wall(cmd: Sequence[str]) -> tuple[float, subprocess.CompletedProcess[str]]:
-    t0 = time.perf_counter()
+def _children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _timed(cmd: Sequence[str]) -> tuple[float, float, subprocess.CompletedProcess[str]]:
+    """Wall and CPU (user + system) time [s] of one process of ``cmd``, and its output."""
+    c0, t0 = _children_cpu(), time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    elapsed = time.perf_counter() - t0
+    elapsed, cpu = time.perf_counter() - t0, _children_cpu() - c0
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} exited {proc.returncode}: {proc.stderr[-1000:]}")
+    return elapsed, cpu, proc
+
+
+def _wall(cmd: Sequence[str]) -> tuple[float, subprocess.CompletedProcess[str]]:
+    elapsed, _, proc = _timed(cmd)
     return elapsed, proc
 
 
@@ -75,35 +88,43 @@ def heavy_imports() -> dict[str, bool]:
     return {name: name in names for name in HEAVY}
 
 
-def median_call_time(fn: Callable[[], object], runs: int) -> float:
-    """Median wall time [s] of ``runs`` calls of ``fn`` in this process (after one warm-up)."""
+def median_call_time(fn: Callable[[], object], runs: int) -> tuple[float, float]:
+    """Median wall and CPU time [s] of ``runs`` calls of ``fn`` here (after one warm-up)."""
     fn()
-    times = []
+    wall, cpu = [], []
     for _ in range(runs):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def reproduce_times(runs: int) -> dict[str, float]:
-    """Warm ``twoinertia reproduce``: medians [s] of the total, its cases and its figures."""
+    """Warm ``twoinertia reproduce``: medians [s] of the wall and CPU time, cases, figures."""
     out = tempfile.mkdtemp(prefix="bench_startup_")
     try:
         cmd = [*_cli(), "reproduce", "--out", out]
         _wall(cmd)  # warm-up: numba cache, file cache
-        totals, cases, figures = [], [], []
+        totals, cpus, cases, figures = [], [], [], []
         for _ in range(runs):
-            elapsed, proc = _wall(cmd)
+            elapsed, cpu, proc = _timed(cmd)
             steps = _PROGRESS.findall(proc.stderr)
             totals.append(elapsed)
+            cpus.append(cpu)
             cases.append(sum(float(s) for kind, s in steps if kind == "case"))
             figures.append(sum(float(s) for kind, s in steps if kind == "figure"))
     finally:
         shutil.rmtree(out, ignore_errors=True)
     total = statistics.median(totals)
     c, f = statistics.median(cases), statistics.median(figures)
-    return {"total_s": total, "cases_s": c, "figures_s": f, "rest_s": total - c - f}
+    return {
+        "total_s": total,
+        "cpu_s": statistics.median(cpus),
+        "cases_s": c,
+        "figures_s": f,
+        "rest_s": total - c - f,
+    }
 
 
 def duplicate_pairs(src: Path) -> tuple[int | None, str]:
@@ -134,11 +155,12 @@ def run(runs: int, reproduce_runs: int, log: Callable[[str], None]) -> dict[str,
     res["help_ratio"] = res["help_s"] / res["import_numpy_s"]
     res["heavy_imports"] = heavy_imports()
     log(f"importtime: {res['heavy_imports']}")
-    res["rk4_baseline_s"] = median_call_time(run_python_rk4, runs)
+    res["rk4_baseline_s"], res["rk4_baseline_cpu_s"] = median_call_time(run_python_rk4, runs)
     log(f"BENCH-A python RK4: {res['rk4_baseline_s']:.4f} s")
     res["reproduce"] = reproduce_times(reproduce_runs)
     log(f"reproduce: {res['reproduce']}")
     res["reproduce_ratio"] = res["reproduce"]["total_s"] / res["rk4_baseline_s"]
+    res["reproduce_cpu_ratio"] = res["reproduce"]["cpu_s"] / res["rk4_baseline_cpu_s"]
     res["duplicates"], res["duplicates_line"] = duplicate_pairs(HERE.parent / "src")
     log(res["duplicates_line"])
     res["targets"] = {
@@ -186,6 +208,12 @@ def format_table(r: dict[str, Any]) -> str:
                 f"{rep['total_s']:.2f} s",
                 f"{repro:.0f}x (<= {REPRODUCE_RATIO_MAX:g}x: {ok(repro <= REPRODUCE_RATIO_MAX)}; "
                 f"median of {r['reproduce_runs']} after a warm-up)",
+            ),
+            row(
+                "  CPU time (user + system)",
+                f"{rep['cpu_s']:.2f} s",
+                f"{r['reproduce_cpu_ratio']:.0f}x the RK4 baseline's CPU time "
+                "(less sensitive to the machine's load)",
             ),
             row(
                 "  of which cases, figures, rest",
