@@ -67,6 +67,11 @@ def to_jsonable(obj: Any) -> Any:
     that is NaN or infinite becomes ``None`` (JSON ``null``), because JSON has no NaN
     or infinity and Python's ``json`` would otherwise write the invalid tokens ``NaN``
     and ``Infinity``. Any other type raises ``TypeError``.
+
+    Parameters
+    ----------
+    obj : object
+        Nested mappings, sequences, numpy arrays and scalars, paths, numbers, strings.
     """
     if obj is None or isinstance(obj, (bool, str)):
         return obj

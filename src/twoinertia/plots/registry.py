@@ -44,7 +44,13 @@ class PaperFigure:
     plot: Callable[..., Figure]
 
     def draw(self, results: Mapping[str, CaseResult]) -> Figure:
-        """The figure, from the results of its `cases` (a new figure, not yet rendered)."""
+        """The figure, from the results of its `cases` (a new figure, not yet rendered).
+
+        Parameters
+        ----------
+        results : mapping of str to CaseResult
+            At least the results of `cases`.
+        """
         return self.plot(*(results[name] for name in self.cases))
 
 

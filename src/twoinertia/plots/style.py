@@ -46,6 +46,7 @@ __all__ = [
     "Margins",
     "OTHER",
     "REF",
+    "SHARED_X",
     "THIRD",
     "png_bytes",
     "save_png",
@@ -80,7 +81,15 @@ class Margins:
     wgap: float = 0.85
 
     def gridspec(self, size: tuple[float, float], nrows: int, ncols: int) -> dict[str, float]:
-        """The `matplotlib.gridspec.GridSpec` fractions for a figure of ``size`` [inch]."""
+        """The `matplotlib.gridspec.GridSpec` fractions for a figure of ``size`` [inch].
+
+        Parameters
+        ----------
+        size : (float, float)
+            Width and height of the figure [inch].
+        nrows, ncols : int
+            The grid of axes.
+        """
         W, H = size
         w = (W - self.left - self.right - (ncols - 1) * self.wgap) / ncols
         h = (H - self.top - self.bottom - (nrows - 1) * self.hgap) / nrows
@@ -154,7 +163,13 @@ def subplots(
 
 
 def png_bytes(fig: Figure) -> bytes:
-    """``fig`` encoded as PNG at `DPI` (one draw of the figure)."""
+    """``fig`` encoded as PNG at `DPI` (one draw of the figure).
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure (any canvas; it is rendered by Agg).
+    """
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     return buf.getvalue()

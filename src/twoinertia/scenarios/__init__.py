@@ -74,7 +74,13 @@ FINDINGS: tuple[Finding, ...] = tuple(f for module in _MODULES for f in module.F
 
 
 def get_case(name: str) -> Case:
-    """The case called ``name``; `ParameterError` naming the known cases otherwise."""
+    """The case called ``name``; `ParameterError` naming the known cases otherwise.
+
+    Parameters
+    ----------
+    name : str
+        A key of `CASES`.
+    """
     try:
         return CASES[name]
     except KeyError:

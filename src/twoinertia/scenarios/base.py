@@ -228,7 +228,13 @@ class Case:
     runner: Runner = field(repr=False, compare=False)
 
     def settings(self, **overrides: Any) -> dict[str, Any]:
-        """The defaults with ``overrides`` applied and converted to the default's type."""
+        """The defaults with ``overrides`` applied and converted to the default's type.
+
+        Parameters
+        ----------
+        **overrides
+            New values for keys of `defaults` (strings are parsed, as from the CLI).
+        """
         unknown = sorted(set(overrides) - set(self.defaults))
         if unknown:
             raise ParameterError(
@@ -280,14 +286,34 @@ def plant_with_eps(params: PlantParams, eps_mrad: float) -> PlantParams:
 
 
 def time_vector(duration: float, dt: float) -> np.ndarray:
-    """Sample times ``k dt`` of a run of ``duration`` [s]."""
+    """Sample times ``k dt`` of a run of ``duration`` [s].
+
+    Parameters
+    ----------
+    duration, dt : float
+        Length of the run and sampling period [s].
+    """
     return np.arange(int(round(duration / dt))) * dt
 
 
 def step_reference(
     t: np.ndarray, dt: float, amplitude: float, t_step: float, cutoff_Hz: float
 ) -> np.ndarray:
-    """Step of ``amplitude`` [N m] at ``t_step`` [s] through a first-order low-pass [Hz]."""
+    """Step of ``amplitude`` [N m] at ``t_step`` [s] through a first-order low-pass [Hz].
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times [s].
+    dt : float
+        Sampling period [s].
+    amplitude : float
+        Step height [N m].
+    t_step : float
+        Step time [s].
+    cutoff_Hz : float
+        Cutoff of the low-pass [Hz].
+    """
     from twoinertia.blocks import LowPass1
 
     raw = np.where(t >= t_step - 1e-12, amplitude, 0.0)
@@ -295,12 +321,32 @@ def step_reference(
 
 
 def sine_reference(t: np.ndarray, amplitude: float, freq_Hz: float) -> np.ndarray:
-    """``amplitude sin(2 pi f t)`` [N m]."""
+    """``amplitude sin(2 pi f t)`` [N m].
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times [s].
+    amplitude : float
+        Amplitude [N m].
+    freq_Hz : float
+        Frequency [Hz].
+    """
     return amplitude * np.sin(2.0 * np.pi * freq_Hz * t)
 
 
 def step_metrics(tr: Trace, t_step: float, amplitude: float) -> dict[str, float]:
-    """Step-response metrics of ``T_s`` (module docstring)."""
+    """Step-response metrics of ``T_s`` (module docstring).
+
+    Parameters
+    ----------
+    tr : Trace
+        The run (with ``extra["T_ref"]``).
+    t_step : float
+        Step time [s].
+    amplitude : float
+        Step height [N m].
+    """
     t, ref = tr.t, tr.extra["T_ref"]
     sm = tm.step_metrics(t, tr.T_s, t_step, amplitude, initial_value=0.0)
     return {
@@ -314,7 +360,13 @@ def step_metrics(tr: Trace, t_step: float, amplitude: float) -> dict[str, float]
 
 
 def sine_metrics(tr: Trace) -> dict[str, float]:
-    """Reversal metrics of a sinusoidal joint-torque response (module docstring)."""
+    """Reversal metrics of a sinusoidal joint-torque response (module docstring).
+
+    Parameters
+    ----------
+    tr : Trace
+        The run (with ``extra["T_ref"]``).
+    """
     t, ref = tr.t, tr.extra["T_ref"]
     at_rev = tm.peak_abs_around_reversals(t, tr.T_M, ref, REVERSAL_HALF_WINDOW_S)
     return {
@@ -331,7 +383,15 @@ def sine_metrics(tr: Trace) -> dict[str, float]:
 
 
 def disturbance_metrics(tr: Trace, t_dist: float) -> dict[str, float]:
-    """Joint- and load-side torque errors after a load disturbance (module docstring)."""
+    """Joint- and load-side torque errors after a load disturbance (module docstring).
+
+    Parameters
+    ----------
+    tr : Trace
+        The run (with ``extra["T_ref"]`` and ``d_L``).
+    t_dist : float
+        Time of the disturbance step [s].
+    """
     t, ref = tr.t, tr.extra["T_ref"]
     T_L = tr.T_s - tr.d_L
     last = t >= t[-1] - FINAL_WINDOW_S
@@ -345,7 +405,13 @@ def disturbance_metrics(tr: Trace, t_dist: float) -> dict[str, float]:
 
 
 def estimation_metrics(tr: Trace) -> dict[str, float]:
-    """RFOB estimate against the bench's torque sensor."""
+    """RFOB estimate against the bench's torque sensor.
+
+    Parameters
+    ----------
+    tr : Trace
+        A bench run (with ``extra["T_s_hat"]`` and ``extra["T_s_measured"]``).
+    """
     return {
         "rms_estimation_error_Nm": tm.rms_estimation_error(
             tr.t, tr.extra["T_s_hat"], tr.extra["T_s_measured"]

@@ -80,14 +80,34 @@ class Claim:
 
 
 def quantity(x: float | None, unit: str = "N m", digits: int = 4) -> str:
-    """``x`` with ``digits`` significant digits and its unit; ``NaN`` if not finite."""
+    """``x`` with ``digits`` significant digits and its unit; ``NaN`` if not finite.
+
+    Parameters
+    ----------
+    x : float or None
+        The value.
+    unit : str
+        Its unit, appended after a space.
+    digits : int
+        Significant digits.
+    """
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "NaN"
     return f"{x:.{digits}g} {unit}".rstrip()
 
 
 def versus(a: Mapping[str, float], b: Mapping[str, float], metric: str, unit: str = "N m") -> str:
-    """``"<a> vs <b>"``: one metric of two cases, as `quantity` writes them."""
+    """``"<a> vs <b>"``: one metric of two cases, as `quantity` writes them.
+
+    Parameters
+    ----------
+    a, b : mapping
+        The metrics of the two cases.
+    metric : str
+        The metric's name.
+    unit : str
+        Its unit.
+    """
     return f"{quantity(a[metric], unit)} vs {quantity(b[metric], unit)}"
 
 

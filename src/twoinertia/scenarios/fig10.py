@@ -35,7 +35,19 @@ __all__ = ["CASES", "CLAIMS", "FINDINGS", "holds_T_s", "holds_T_L", "make_distur
 
 
 def make_disturbance_case(name: str, figure: str, mode: str, t_dist: float, bench: bool) -> Case:
-    """A disturbance case of Fig. 10 (ideal) or Fig. 15 (bench)."""
+    """A disturbance case of Fig. 10 (ideal) or Fig. 15 (bench).
+
+    Parameters
+    ----------
+    name, figure : str
+        The case's name and paper figure.
+    mode : {'jtc', 'ltc'}
+        Joint-torque or load-side torque control.
+    t_dist : float
+        Time of the load disturbance step [s].
+    bench : bool
+        Run on the simulated bench (else the ideal Section IV loop).
+    """
 
     def run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
         design = design_for(params, s, mode=s["mode"])
@@ -94,14 +106,26 @@ def _holds(
 
 
 def holds_T_s(jtc: str, ltc: str) -> Callable[[Metrics], tuple[bool, str]]:
-    """Check of "JTC keeps the joint torque T_s at its reference" (case names of the pair)."""
+    """Check of "JTC keeps the joint torque T_s at its reference".
+
+    Parameters
+    ----------
+    jtc, ltc : str
+        The cases of the pair (joint-torque and load-side torque control).
+    """
     return _holds(
         (jtc, ltc), ("JTC", "LTC"), "rms_joint_torque_error_Nm", "final_joint_torque_Nm", "T_s"
     )
 
 
 def holds_T_L(jtc: str, ltc: str) -> Callable[[Metrics], tuple[bool, str]]:
-    """Check of "LTC keeps the load-side torque T_L at its reference" (case names of the pair)."""
+    """Check of "LTC keeps the load-side torque T_L at its reference".
+
+    Parameters
+    ----------
+    jtc, ltc : str
+        The cases of the pair (joint-torque and load-side torque control).
+    """
     return _holds(
         (ltc, jtc), ("LTC", "JTC"), "rms_load_torque_error_Nm", "final_load_torque_Nm", "T_L"
     )

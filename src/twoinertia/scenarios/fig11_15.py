@@ -73,7 +73,17 @@ def _run_step(params: PlantParams, s: dict[str, Any]) -> CaseResult:
 def make_sine_bench_case(
     name: str, figure: str, description: str, defaults: dict[str, Any], tuned: bool = False
 ) -> Case:
-    """A sine case on the bench; ``tuned`` sets ``K_sig`` by the Section VI rule."""
+    """A sine case on the bench; ``tuned`` sets ``K_sig`` by the Section VI rule.
+
+    Parameters
+    ----------
+    name, figure, description : str
+        The case's name, paper figure and one-line description.
+    defaults : dict
+        Settings on top of the sine's and the bench's (``compensation``, ``f_pd_Hz``...).
+    tuned : bool
+        Tune ``K_sig`` to the nominal eps (`ControllerDesign.with_tuned_sigmoid`).
+    """
 
     def run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
         changes: dict[str, Any] = {"compensation": s["compensation"]}

@@ -79,7 +79,13 @@ CASES = (
 
 
 def preset_label(model: SigmoidModel = PAPER_SIGMOID) -> str:
-    """``"K_sig = 0.050, a = 5000"``: a sigmoid model's parameters as the paper writes them."""
+    """``"K_sig = 0.050, a = 5000"``: a sigmoid model's parameters as the paper writes them.
+
+    Parameters
+    ----------
+    model : SigmoidModel
+        Default the paper's preset.
+    """
     return f"K_sig = {model.K_sig:.3f}, a = {model.a:g}"
 
 

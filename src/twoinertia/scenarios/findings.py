@@ -44,7 +44,13 @@ class Finding:
 
 
 def plant_name(params: PlantParams) -> str:
-    """``"Table I"`` for the paper's plant (any eps), else ``"the given plant"``."""
+    """``"Table I"`` for the paper's plant (any eps), else ``"the given plant"``.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant the cases ran on.
+    """
     return (
         "Table I" if params.replace(eps=PlantParams().eps) == PlantParams() else "the given plant"
     )
