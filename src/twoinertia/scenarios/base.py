@@ -74,6 +74,7 @@ __all__ = [
     "Case",
     "CaseResult",
     "base_design",
+    "data_case",
     "time_vector",
     "step_reference",
     "sine_reference",
@@ -260,6 +261,34 @@ class Case:
         if not isinstance(params, PlantParams):
             raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
         return self.runner(params, self.settings(**overrides))
+
+
+DataResult = tuple[dict[str, float], dict[str, Any], dict[str, np.ndarray]]
+"""What a data case computes: its metrics, settings and data arrays."""
+DataRun = Callable[[PlantParams, dict[str, Any]], DataResult]
+
+
+def data_case(
+    name: str, figure: str, description: str, defaults: Mapping[str, Any], compute: DataRun
+) -> Case:
+    """A case without time-domain traces: identification, model curves, loop analysis.
+
+    Parameters
+    ----------
+    name, figure, description : str
+        As `Case`.
+    defaults : mapping
+        As `Case`.
+    compute : callable
+        ``compute(params, settings) -> (metrics, settings, data)``; the result's
+        `CaseResult.table` is the data.
+    """
+
+    def run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+        metrics, settings, data = compute(params, s)
+        return CaseResult(name, figure, {}, metrics, settings, data, primary="data")
+
+    return Case(name, figure, description, defaults, run)
 
 
 # --------------------------------------------------------------------------- helpers

@@ -28,7 +28,7 @@ import numpy as np
 
 from twoinertia.model import resonances
 from twoinertia.params import PlantParams
-from twoinertia.scenarios.base import Case, CaseResult
+from twoinertia.scenarios.base import DataResult, data_case
 from twoinertia.scenarios.claims import FREQ_RTOL, PARAM_RTOL, Claim, Metrics, quantity
 from twoinertia.scenarios.findings import Finding, plant_name
 
@@ -45,7 +45,7 @@ def _db(x: np.ndarray) -> np.ndarray:
     return 20.0 * np.log10(np.abs(x))
 
 
-def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     # The bench and the identification pull scipy.signal and python-control: imported here.
     from twoinertia.bench import BenchConfig
     from twoinertia.ident import Log, estimate_frf, fit_two_inertia, two_inertia_response
@@ -107,11 +107,11 @@ def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
         "n_averages": est.n_averages,
         "eps_mrad": params.eps * 1e3,
     }
-    return CaseResult("fig04_frf", "Figs. 4, 5", {}, metrics, settings, data, primary="data")
+    return metrics, settings, data
 
 
 CASES = (
-    Case(
+    data_case(
         "fig04_frf",
         "Figs. 4, 5",
         "FRFs torque -> theta_M, theta_L: Table I analytic vs periodic-multisine estimate on "

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from twoinertia.params import PlantParams
-from twoinertia.scenarios.base import Case, CaseResult
+from twoinertia.scenarios.base import DataResult, data_case
 from twoinertia.scenarios.claims import EPS_RTOL, Claim, Metrics, quantity
 from twoinertia.scenarios.findings import Finding
 
@@ -32,7 +32,7 @@ __all__ = ["CASES", "CLAIMS", "FINDINGS"]
 _DT = 5e-4
 
 
-def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     # The bench and the identification pull scipy.signal and python-control: imported here.
     from twoinertia.bench import BenchConfig
     from twoinertia.ident import Log, identify_backlash
@@ -71,11 +71,11 @@ def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
         "width_rad": np.array([w for _, _, w in res.traversals]),
     }
     settings = {**s, "identification": res.to_dict()}
-    return CaseResult("fig06_backlash", "Fig. 6", {}, metrics, settings, data, primary="data")
+    return metrics, settings, data
 
 
 CASES = (
-    Case(
+    data_case(
         "fig06_backlash",
         "Fig. 6",
         "backlash identification: drive-side velocity control reversing the motor, "

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from twoinertia.params import PlantParams
-from twoinertia.scenarios.base import Case, CaseResult, base_design
+from twoinertia.scenarios.base import CaseResult, DataResult, base_design, data_case
 from twoinertia.scenarios.claims import Claim, Metrics
 from twoinertia.scenarios.findings import Finding
 
@@ -51,7 +51,7 @@ DESIGN_LOOPS = ("jtc_delay", "ltc_delay", "jtc_bench", "ltc_bench")
 """The loops of the design itself (metrics.json ``design`` block, as ``loop_<name>``)."""
 
 
-def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     # The loop analysis is python-control's: imported when the case runs.
     from twoinertia.analysis import loop_report
 
@@ -75,11 +75,11 @@ def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
         metrics.update({f"{name}_{q}": float(summary[q]) for q in QUANTITIES})
         data[f"{name}_poles"] = np.asarray(rep.poles, dtype=complex)
     settings = {**s, "delay": True, "eps_mrad": 0.0}
-    return CaseResult(NAME, "Fig. 7", {}, metrics, settings, data, primary="data")
+    return metrics, settings, data
 
 
 CASES = (
-    Case(
+    data_case(
         NAME,
         "Fig. 7",
         "loop analysis of the designed controller (one-sample delay, eps = 0): JTC and LTC, "

@@ -4,7 +4,7 @@ Ideal simulation, linear plant (eps = 0), load servo on, 1 N m low-passed step
 reference at 0.05 s and a 0.5 N m step of ``d_L`` at 0.30 s. JTC
 (``mode='jtc'``) keeps ``T_s`` at the reference; LTC (``mode='ltc'``, the LDOB
 estimate fed back) keeps the load-side torque ``T_L = T_s - d_L`` there.
-The claim factories `holds_T_s` and `holds_T_L` judge Fig. 15's bench pair too.
+The claim factory `hold_claim` states Fig. 15's bench pair too.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from twoinertia.scenarios.base import (
 from twoinertia.scenarios.claims import FINAL_TOL_NM, HOLD_FACTOR, Claim, Metrics, quantity
 from twoinertia.scenarios.findings import Finding
 
-__all__ = ["CASES", "CLAIMS", "FINDINGS", "holds_T_s", "holds_T_L", "make_disturbance_case"]
+__all__ = ["CASES", "CLAIMS", "FINDINGS", "hold_claim", "holds", "make_disturbance_case"]
 
 
 def make_disturbance_case(name: str, figure: str, mode: str, t_dist: float, bench: bool) -> Case:
@@ -84,76 +84,75 @@ CASES = (
 )
 
 
-def _holds(
-    cases: tuple[str, str], names: tuple[str, str], rms_key: str, final_key: str, label: str
-) -> Callable[[Metrics], tuple[bool, str]]:
-    """Check: the first case (mode ``names[0]``) holds ``label`` at the step reference."""
+_HOLDS = {  # torque -> (the mode that holds it, the other, its RMS error and final metrics)
+    "T_s": ("JTC", "LTC", "rms_joint_torque_error_Nm", "final_joint_torque_Nm"),
+    "T_L": ("LTC", "JTC", "rms_load_torque_error_Nm", "final_load_torque_Nm"),
+}
+
+
+def holds(torque: str, jtc: str, ltc: str) -> Callable[[Metrics], tuple[bool, str]]:
+    """Check of "JTC keeps T_s" (``torque="T_s"``) or "LTC keeps T_L" (``"T_L"``) at the reference.
+
+    Parameters
+    ----------
+    torque : {'T_s', 'T_L'}
+        The torque held: the joint torque by JTC, the load-side torque by LTC.
+    jtc, ltc : str
+        The cases of the pair (joint-torque and load-side torque control).
+    """
+    hn, on, rms_key, final_key = _HOLDS[torque]
+    holder, other = (jtc, ltc) if hn == "JTC" else (ltc, jtc)
 
     def check(m: Metrics) -> tuple[bool, str]:
-        h, o = m[cases[0]], m[cases[1]]
-        hn, on = names
+        h, o = m[holder], m[other]
         ok = (
             h[rms_key] <= HOLD_FACTOR * o[rms_key]
             and abs(h[final_key] - STEP_AMPLITUDE_NM) <= FINAL_TOL_NM
         )
         return ok, (
-            f"RMS of {label} - T_ref after the disturbance: {hn} {quantity(h[rms_key])}, "
-            f"{on} {quantity(o[rms_key])}; final {label}: {hn} {quantity(h[final_key])}, "
+            f"RMS of {torque} - T_ref after the disturbance: {hn} {quantity(h[rms_key])}, "
+            f"{on} {quantity(o[rms_key])}; final {torque}: {hn} {quantity(h[final_key])}, "
             f"{on} {quantity(o[final_key])}"
         )
 
     return check
 
 
-def holds_T_s(jtc: str, ltc: str) -> Callable[[Metrics], tuple[bool, str]]:
-    """Check of "JTC keeps the joint torque T_s at its reference".
+def hold_claim(id: str, figure: str, statement: str, torque: str, pair: tuple[str, str]) -> Claim:
+    """The claim that a mode holds its torque under the load disturbance (`holds`).
 
     Parameters
     ----------
-    jtc, ltc : str
-        The cases of the pair (joint-torque and load-side torque control).
+    id, figure, statement : str
+        As `Claim`.
+    torque : {'T_s', 'T_L'}
+        The torque held (by JTC, by LTC).
+    pair : (str, str)
+        The JTC and LTC cases.
     """
-    return _holds(
-        (jtc, ltc), ("JTC", "LTC"), "rms_joint_torque_error_Nm", "final_joint_torque_Nm", "T_s"
+    _, other, _, _ = _HOLDS[torque]
+    margin = (
+        f"RMS {torque} error at most {HOLD_FACTOR:g}x {other}'s; final {torque} within "
+        f"{FINAL_TOL_NM:g} N m"
     )
+    return Claim(id, figure, statement, pair, margin, holds(torque, *pair))
 
 
-def holds_T_L(jtc: str, ltc: str) -> Callable[[Metrics], tuple[bool, str]]:
-    """Check of "LTC keeps the load-side torque T_L at its reference".
-
-    Parameters
-    ----------
-    jtc, ltc : str
-        The cases of the pair (joint-torque and load-side torque control).
-    """
-    return _holds(
-        (ltc, jtc), ("LTC", "JTC"), "rms_load_torque_error_Nm", "final_load_torque_Nm", "T_L"
-    )
-
-
-HOLD_T_S_MARGIN = (
-    f"RMS T_s error at most {HOLD_FACTOR:g}x LTC's; final T_s within {FINAL_TOL_NM:g} N m"
-)
-HOLD_T_L_MARGIN = (
-    f"RMS T_L error at most {HOLD_FACTOR:g}x JTC's; final T_L within {FINAL_TOL_NM:g} N m"
-)
 _PAIR = ("fig10_disturbance_jtc", "fig10_disturbance_ltc")
 CLAIMS = (
-    Claim(
+    hold_claim(
         "fig10_jtc_holds_Ts",
         "fig10",
         "JTC keeps the joint torque at its reference under a load disturbance (Fig. 10)",
+        "T_s",
         _PAIR,
-        HOLD_T_S_MARGIN,
-        holds_T_s(*_PAIR),
     ),
-    Claim(
+    hold_claim(
         "fig10_ltc_holds_TL",
         "fig10",
         "LTC keeps the load-side torque at its reference under a load disturbance (Fig. 10)",
+        "T_L",
         _PAIR,
-        HOLD_T_L_MARGIN,
-        holds_T_L(*_PAIR),
     ),
 )
 FINDINGS: tuple[Finding, ...] = ()

@@ -48,10 +48,7 @@ from twoinertia.scenarios.claims import (
     versus,
 )
 from twoinertia.scenarios.fig10 import (
-    HOLD_T_L_MARGIN,
-    HOLD_T_S_MARGIN,
-    holds_T_L,
-    holds_T_s,
+    hold_claim,
     make_disturbance_case,
 )
 from twoinertia.scenarios.findings import Finding
@@ -176,21 +173,19 @@ CLAIMS = (
         f"reversal at most {SUPPRESS:g}x",
         _c_spike,
     ),
-    Claim(
+    hold_claim(
         "fig15_jtc_holds_Ts_bench",
         "fig15",
         "On the bench JTC keeps T_s under the load disturbance (Fig. 15, as Fig. 10(a))",
+        "T_s",
         _FIG15,
-        HOLD_T_S_MARGIN,
-        holds_T_s(*_FIG15),
     ),
-    Claim(
+    hold_claim(
         "fig15_ltc_holds_TL_bench",
         "fig15",
         "On the bench LTC keeps T_L under the load disturbance (Fig. 15, inferred)",
+        "T_L",
         _FIG15,
-        HOLD_T_L_MARGIN,
-        holds_T_L(*_FIG15),
     ),
 )
 FINDINGS: tuple[Finding, ...] = ()

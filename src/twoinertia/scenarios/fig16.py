@@ -23,7 +23,7 @@ from twoinertia.compensation import (
     sigmoid,
 )
 from twoinertia.params import PlantParams
-from twoinertia.scenarios.base import Case, CaseResult
+from twoinertia.scenarios.base import DataResult, data_case
 from twoinertia.scenarios.claims import INTERCEPT_RTOL, Claim, Metrics, quantity
 from twoinertia.scenarios.findings import Finding
 
@@ -33,7 +33,7 @@ A_VALUES = (1000.0, 2500.0, 5000.0, 10000.0)
 """Steepnesses [1/rad] drawn in Fig. 16(a)."""
 
 
-def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     eps = params.eps  # the identified half-width the tuning rule matches
     paper = SigmoidModel(s["K_sig"], s["a"])
     tuned = SigmoidModel.tuned(eps, s["a"])
@@ -58,11 +58,11 @@ def _run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
         "max_slope_tuned": float(np.max(slope_tuned)),
     }
     settings = {**s, "eps_mrad": eps * 1e3, "K_sig_tuned": tuned.K_sig}
-    return CaseResult("fig16_models", "Fig. 16", {}, metrics, settings, data, primary="data")
+    return metrics, settings, data
 
 
 CASES = (
-    Case(
+    data_case(
         "fig16_models",
         "Fig. 16",
         "sigmoid (eq. 4) for several a; inverse dead zone vs smoothed inverse (eq. 5), "
