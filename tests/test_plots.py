@@ -16,7 +16,6 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from twoinertia import plots
 from twoinertia.params import ParameterError
 from twoinertia.plots import FIGURES, paper, save_png
 from twoinertia.scenarios import CASES, CaseResult
