@@ -1,7 +1,5 @@
 """The Fig. 7 controller in closed loop on the exact plant."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -9,7 +7,7 @@ from twoinertia import PlantParams
 from twoinertia.analysis import loop_report
 from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign
-from twoinertia.design import MAX_MS, design_controller
+from twoinertia.design import design_controller, evaluate_design
 from twoinertia.engine import LoadServo, simulate
 from twoinertia.errors import DesignError
 from twoinertia.params import ParameterError
@@ -28,14 +26,6 @@ def design():
 
 def _step(n, t0=0.05):
     return LowPass1(50.0, DT).simulate(np.where(np.arange(n) * DT >= t0, 1.0, 0.0))
-
-
-def test_torque_pi_design_puts_the_continuous_poles_where_asked(design):
-    pi = design.torque_pi
-    K = design.nominal.K
-    w = 2 * math.pi * design.f_torque_Hz
-    poles = np.roots([1.0, K * pi["K_p"], K * pi["K_i"]])  # s^2 + K Kp s + K Ki
-    np.testing.assert_allclose(poles, [-w, -w], rtol=1e-6)
 
 
 @pytest.mark.parametrize("plant", [LINEAR, P0], ids=["linear", "backlash"])
@@ -87,17 +77,17 @@ def test_torque_limit_respected_without_windup_overshoot(design):
 
 
 def test_bad_designs_rejected_with_the_block_named():
-    with pytest.raises(DesignError, match="f_torque_Hz"):
-        design_controller(P0, f_vel_Hz=100.0, f_torque_Hz=150.0)
+    with pytest.raises(DesignError, match="torque"):
+        design_controller(P0, f_vel_Hz=50.0, f_torque_Hz=150.0)
     with pytest.raises(ParameterError, match="f_rfob_Hz"):
         ControllerDesign(f_rfob_Hz=2000.0)
     with pytest.raises(ParameterError, match="compensation"):
         ControllerDesign(compensation="magic")
 
 
-def test_default_design_is_stable_with_the_stated_margin(design):
-    rep = loop_report(design, P0, delay=True)
-    assert rep.stable and rep.sensitivity_peak <= MAX_MS
+def test_default_design_is_stable_and_meets_its_criteria(design):
+    rep = loop_report(design, LINEAR, sensors=design.sensors())
+    assert rep.stable and evaluate_design(design).ok
 
 
 def test_realtime_step_reproduces_the_simulated_controller(design):
@@ -106,6 +96,6 @@ def test_realtime_step_reproduces_the_simulated_controller(design):
     tr = simulate(P0, design, ref, n * DT, servo=LoadServo(), sensors=design.sensors())
     rt = RealTimeController(design)
     T = np.array([rt.step(tr.theta_M[k], tr.theta_L[k], ref[k], tr.T_Lm[k]) for k in range(n)])
-    np.testing.assert_allclose(T, tr.T_M, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(T, tr.extra["T_M_cmd"], rtol=0, atol=1e-12)
     rt.reset()
     assert rt.step(0.0, 0.0, 0.0) == 0.0

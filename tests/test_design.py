@@ -1,79 +1,145 @@
-"""Design and linear analysis of the Fig. 7 loop (reference values from python-control)."""
+"""Tests of `twoinertia.design`: the criteria-based design and its report.
 
-import control
+References: the criteria themselves (`DesignCriteria`: Ms <= 2, overshoot <=
+20 %), checked on the linear loop of `twoinertia.analysis` (itself tested
+against the compiled closed loop in tests/test_analysis.py); the wave-1 design
+(200 Hz velocity loop, 400 Hz DOB, torque PI placed at 20 Hz on K/s) whose
+53 % overshoot the issue measured; the closed form of the torque-PI poles; the
+paper's Section IV-A (RFOB at 50 Hz).
+"""
+
+from __future__ import annotations
+
+import math
+
 import numpy as np
 import pytest
 
-from twoinertia import PlantParams
-from twoinertia.analysis import controller_ss, export_control, loop_report
-from twoinertia.controller import ControllerDesign, controller_step
-from twoinertia.design import MAX_MS, check_design, design_controller
-from twoinertia.errors import DesignError
+from conftest import TABLE_I
+from twoinertia.controller import ControllerDesign
+from twoinertia.design import (
+    DesignCriteria,
+    check_design,
+    design_controller,
+    design_summary,
+    evaluate_design,
+    ideal_variant,
+)
+from twoinertia.errors import DesignError, ParameterError
+from twoinertia.params import PlantParams
 
-P = PlantParams()
-LIN_TOL = 1e-12
-
-
-def test_controller_ss_is_the_compiled_step_exactly():
-    d = ControllerDesign(nominal=P)
-    ss = controller_ss(d)
-    rng = np.random.default_rng(4)
-    u = rng.normal(size=(4, 300))
-    t = np.arange(300) * d.dt
-    y_lti = control.forced_response(ss, T=t, U=u).outputs
-    state = d.initial_state()
-    y = np.array([controller_step(d.coef, state, *u[:, k]) for k in range(300)])
-    np.testing.assert_allclose(y, np.ravel(y_lti), rtol=LIN_TOL, atol=LIN_TOL * np.max(abs(y)))
+CRITERIA = DesignCriteria()
+OTHER = PlantParams(J_M=1.6e-3, J_L=2.4e-3, D_M=1.5e-2, D_L=5e-3, K=150.0, eps=4e-3)
+_VEL_GRID = tuple(float(f) for f in np.geomspace(200.0, 20.0, 11))
 
 
-def test_closed_loop_tracks_a_constant_reference_exactly():
-    rep = loop_report(ControllerDesign(nominal=P), P, delay=True)
-    T_s_dc = control.dcgain(rep.closed_loop[0, 0])
-    assert T_s_dc == pytest.approx(1.0, rel=1e-9)  # integral action of the torque PI
+@pytest.fixture(scope="module")
+def design() -> ControllerDesign:
+    return design_controller(TABLE_I)
 
 
-def test_default_design_picks_the_highest_bandwidth_meeting_the_margin():
-    d = design_controller(P)
-    rep = loop_report(d, P, delay=True)
-    assert rep.stable and rep.sensitivity_peak <= MAX_MS
-    assert d.f_rfob_Hz == 50.0  # the paper's RFOB cutoff
+@pytest.mark.parametrize("plant", ["table_I", "other"])
+def test_default_design_meets_every_criterion(design: ControllerDesign, plant: str) -> None:
+    d = design if plant == "table_I" else design_controller(OTHER)
+    ev = evaluate_design(d)
+    assert ev.ok, ev.meets
+    assert max(ev.Ms_velocity, ev.Ms_jtc, ev.Ms_ltc) <= CRITERIA.max_Ms
+    assert ev.step_bench["overshoot_pct"] <= CRITERIA.max_overshoot_pct
+    assert ev.step_ideal["overshoot_pct"] <= CRITERIA.max_overshoot_pct
+    assert math.isfinite(ev.step_bench["settling_time_s"])
+    assert d.delay is True and d.f_rfob_Hz == 50.0  # the bench's delay; the paper's RFOB
 
 
-def test_export_control_gives_discrete_python_control_systems():
-    out = export_control(ControllerDesign(nominal=P))
-    for key in (
-        "DOB",
-        "RFOB",
-        "LDOB",
-        "Q_FF",
-        "PD",
-        "PI",
-        "C_P",
-        "inv_K",
-        "velocity",
-        "controller",
-        "plant",
-        "loop",
-        "closed_loop",
-    ):
-        assert out[key].dt == pytest.approx(5e-4), key
-    # Named signals of Fig. 7 on every block.
-    assert list(out["RFOB"].input_labels) == ["T_M", "omega_M"]
-    assert list(out["RFOB"].output_labels) == ["T_s_hat"]
-    assert list(out["PI"].input_labels) == ["T_s_err"]
-    # RFOB at DC: Q u - Q (J s + D) omega -> [1, -D_Mn].
-    np.testing.assert_allclose(np.ravel(control.dcgain(out["RFOB"])), [1.0, -P.D_M], rtol=1e-9)
+def test_the_velocity_loop_is_as_fast_as_its_criterion_allows(design: ControllerDesign) -> None:
+    """ "As high as possible considering the stable margin" (Section IV-A), per DOB ratio.
+
+    Scanning the grid down at the chosen DOB ratio, every bandwidth above the
+    first that meets Ms_velocity <= 2 breaks it, and the design uses that first
+    one or the next slower (the one whose torque loop settles faster).
+    """
+    ratio = design.f_dob_Hz / design.f_vel_Hz
+
+    def meets(f: float) -> bool:
+        return evaluate_design(design.replace(f_vel_Hz=f, f_dob_Hz=ratio * f)).meets["Ms_velocity"]
+
+    i = next(i for i, f in enumerate(_VEL_GRID) if meets(f))
+    assert not any(meets(f) for f in _VEL_GRID[:i])
+    assert design.f_vel_Hz in _VEL_GRID[i : i + 2]
 
 
-def test_unstable_design_is_an_error_or_a_loud_warning():
-    bad = ControllerDesign(nominal=P, f_torque_Hz=150.0)
-    with pytest.raises(DesignError, match="f_torque_Hz"):
+def test_the_torque_pi_is_the_fastest_meeting_the_step_criterion(
+    design: ControllerDesign,
+) -> None:
+    """A 30 % faster pole (same zeta) overshoots beyond 20 % or breaks Ms_jtc."""
+    ev = evaluate_design(design.replace(f_torque_Hz=1.3 * design.f_torque_Hz))
+    assert not (ev.meets["overshoot_bench"] and ev.meets["overshoot_ideal"] and ev.meets["Ms_jtc"])
+
+
+def test_torque_pi_poles_are_where_the_design_placed_them(design: ControllerDesign) -> None:
+    """K_p = 2 zeta w / K, K_i = w^2 / K give s^2 + 2 zeta w s + w^2 on the plant K/s."""
+    pi, K = design.torque_pi, design.nominal.K
+    w, zeta = 2 * math.pi * design.f_torque_Hz, design.torque_zeta
+    poles = np.sort_complex(np.roots([1.0, K * pi["K_p"], K * pi["K_i"]]))
+    np.testing.assert_allclose(poles, np.sort_complex(np.roots([1, 2 * zeta * w, w * w])))
+
+
+def test_the_wave_1_design_fails_the_step_criterion_as_the_issue_measured() -> None:
+    """200 Hz velocity loop, 400 Hz DOB, pole placement at 20 Hz: about 50 % overshoot (ideal)."""
+    old = ControllerDesign(
+        nominal=TABLE_I, f_vel_Hz=200.0, f_dob_Hz=400.0, f_torque_Hz=20.0, delay=True
+    )
+    ev = evaluate_design(old)
+    assert ev.step_ideal["overshoot_pct"] > 40.0
+    with pytest.raises(DesignError, match="overshoot"):
+        check_design(old)
+
+
+def test_the_paper_s_pole_placement_is_available_and_reported(design: ControllerDesign) -> None:
+    pp = design_controller(TABLE_I, method="pole_placement")
+    assert pp.torque_zeta == 1.0
+    s = design_summary(design, paper=True)["paper_pole_placement"]
+    assert s["f_torque_Hz"] == pp.f_torque_Hz
+    assert set(s["step"]) == {"overshoot_pct", "settling_time_s", "peak_T_M_Nm"}
+
+
+def test_summary_has_the_keys_a_drive_engineer_reads(design: ControllerDesign) -> None:
+    s = design_summary(design)
+    assert set(s["step"]) == {"overshoot_pct", "settling_time_s", "peak_T_M_Nm"}
+    assert {"Ms_jtc", "Ms_ltc", "gain_margin_dB", "phase_margin_deg"} <= set(s["margins"])
+    assert isinstance(s["limit_cycles"], list)
+    assert s["meets"] == evaluate_design(design).meets
+
+
+def test_ideal_variant_drops_the_delay_and_refits_the_ldob(design: ControllerDesign) -> None:
+    iv = ideal_variant(design)
+    assert iv.delay is False and iv.velocity.method == "ideal"
+    assert iv.f_vel_Hz == design.f_vel_Hz and iv.f_torque_Hz == design.f_torque_Hz
+    assert iv.f_ldob_Hz >= design.f_ldob_Hz  # no delay, no estimator: at least as much margin
+
+
+def test_unstable_design_is_an_error_or_a_loud_warning() -> None:
+    bad = ControllerDesign(nominal=TABLE_I, f_torque_Hz=150.0, delay=True)
+    with pytest.raises(DesignError, match="unstable"):
         check_design(bad)
     with pytest.warns(RuntimeWarning, match="unstable"):
         check_design(bad, force=True)
 
 
-def test_a_plant_too_stiff_for_the_sampling_rate_is_rejected_with_the_reason():
+def test_fixed_settings_that_break_the_criteria_are_rejected() -> None:
+    with pytest.raises(DesignError, match="torque"):
+        design_controller(TABLE_I, f_vel_Hz=50.0, f_torque_Hz=150.0)
+
+
+def test_a_plant_too_stiff_for_the_sampling_rate_is_rejected_with_the_reason() -> None:
     stiff = PlantParams(K=3000.0)  # resonance 380 Hz at 2 kHz sampling
     with pytest.raises(DesignError, match="resonance, 380 Hz"):
         design_controller(stiff)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [({"max_Ms": 0.9}, "max_Ms"), ({"max_overshoot_pct": -1.0}, "max_overshoot_pct")],
+)
+def test_bad_criteria_are_named(kwargs: dict, field: str) -> None:
+    with pytest.raises(ParameterError, match=field):
+        DesignCriteria(**kwargs)

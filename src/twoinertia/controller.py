@@ -58,6 +58,7 @@ run it before the step.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
@@ -283,6 +284,14 @@ BLOCK_SIGNALS: dict[str, tuple[list[str], list[str]]] = {
 _NEEDS_DT = ("C_P", "inv_K", "velocity")  # blocks that do not know dt themselves
 
 _MODES = ("jtc", "ltc")
+
+
+@functools.lru_cache(maxsize=2048)
+def _block(cls: Any, *args: Any, **kwargs: Any) -> Any:
+    """A block built once per set of arguments (blocks are immutable; designs share them)."""
+    return cls(*args, **kwargs)
+
+
 _CUTOFFS = ("f_dob_Hz", "f_rfob_Hz", "f_ldob_Hz", "f_ff_Hz", "f_pd_Hz", "f_torque_Hz")
 
 
@@ -427,15 +436,16 @@ class ControllerDesign:
         return self.prewarp_above_Hz is not None and f_Hz > self.prewarp_above_Hz
 
     def _blocks(self) -> dict[str, Any]:
-        n, dt, warp = self.nominal, self.dt, self.prewarped
+        n, dt, warp, b = self.nominal, self.dt, self.prewarped, _block
         pi = self.torque_pi
         f_ff, f_dob, f_rfob, f_ldob = self.f_ff_Hz, self.f_dob_Hz, self.f_rfob_Hz, self.f_ldob_Hz
         return {
-            "C_P": PGain(self.K_P),
-            "Q_FF": LowPassedModel(n.J_M, n.D_M, f_ff, dt, warp(f_ff)),
-            "DOB": TorqueObserver(n.J_M, n.D_M, f_dob, dt, "DOB", warp(f_dob)),
-            "RFOB": TorqueObserver(n.J_M, n.D_M, f_rfob, dt, "RFOB", warp(f_rfob)),
-            "LDOB": LoadDisturbanceObserver(
+            "C_P": b(PGain, self.K_P),
+            "Q_FF": b(LowPassedModel, n.J_M, n.D_M, f_ff, dt, warp(f_ff)),
+            "DOB": b(TorqueObserver, n.J_M, n.D_M, f_dob, dt, "DOB", warp(f_dob)),
+            "RFOB": b(TorqueObserver, n.J_M, n.D_M, f_rfob, dt, "RFOB", warp(f_rfob)),
+            "LDOB": b(
+                LoadDisturbanceObserver,
                 n.J_L,
                 n.D_L,
                 f_ldob,
@@ -444,10 +454,10 @@ class ControllerDesign:
                 prewarp=warp(f_ldob),
                 prewarp_match=warp(f_rfob),
             ),
-            "PD": PseudoDifferential(dt, cutoff_Hz=self.f_pd_Hz, prewarp=warp(self.f_pd_Hz)),
-            "PI": PI(pi["K_p"], pi["K_i"], dt),
-            "inv_K": PGain(1.0 / n.K),
-            "comp": BacklashCompensation(self.compensation, n.eps, self.K_sig, self.a),
+            "PD": b(PseudoDifferential, dt, cutoff_Hz=self.f_pd_Hz, prewarp=warp(self.f_pd_Hz)),
+            "PI": b(PI, pi["K_p"], pi["K_i"], dt),
+            "inv_K": b(PGain, 1.0 / n.K),
+            "comp": b(BacklashCompensation, self.compensation, n.eps, self.K_sig, self.a),
             "velocity": self.velocity,
         }
 

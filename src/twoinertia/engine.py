@@ -297,6 +297,7 @@ def _run(
     use_servo,
     theta_L_ref,
     delay,
+    gain,
     log,
     extra,
 ):
@@ -323,7 +324,7 @@ def _run(
             extra[5, k] = s[_S_DW_FB]
             extra[6, k] = u
             extra[7, k] = ref[0, k]
-        r = log_and_advance(tab, xs, log, k, T_apply + T_add[k], T_Lm_k, d_L[k])
+        r = log_and_advance(tab, xs, log, k, gain * T_apply + T_add[k], T_Lm_k, d_L[k])
         if r < 0:
             return -r, k, events
         events += r
@@ -331,14 +332,14 @@ def _run(
 
 
 @kernel
-def _external_step(tab, xs, sc, ss, y, log, k, u, hold, delay, T_add, T_Lm, d_L):
+def _external_step(tab, xs, sc, ss, y, log, k, u, hold, delay, gain, T_add, T_Lm, d_L):
     """Python-callable path, one dispatch per sample: apply, log, advance, measure the next."""
     if delay:
         T_apply = hold[0]
         hold[0] = u
     else:
         T_apply = u
-    r = log_and_advance(tab, xs, log, k, T_apply + T_add, T_Lm, d_L)
+    r = log_and_advance(tab, xs, log, k, gain * T_apply + T_add, T_Lm, d_L)
     if r >= 0:
         sense(sc, ss, xs, y)
     return r
@@ -606,6 +607,7 @@ def simulate_plant(
     servo: LoadServo | None = None,
     delay: bool = False,
     T_M_add: Any = None,
+    torque_gain: float = 1.0,
 ) -> Trace:
     """Run the plant under a controller and log it at ``t_k = k dt``.
 
@@ -636,6 +638,9 @@ def simulate_plant(
         applied from ``t_{k+1}`` (zero before).
     T_M_add : None, float, array or callable, optional
         Torque added to the applied motor torque [N m] (current noise, excitation).
+    torque_gain : float
+        Factor between the command and the torque the motor produces (a
+        torque-constant error; 1 = exact), applied before ``T_M_add``.
 
     Returns
     -------
@@ -651,6 +656,7 @@ def simulate_plant(
     u_Lm = input_array("T_Lm", T_Lm, n, dt)
     u_dL = input_array("d_L", d_L, n, dt)
     u_add = input_array("T_M_add", T_M_add, n, dt)
+    gain = check_finite("torque_gain", torque_gain)
     log = np.empty((N_LOG, n))
     builtin = _as_builtin(controller)
     if builtin is not None:
@@ -682,6 +688,7 @@ def simulate_plant(
             servo is not None,
             theta_ref,
             bool(delay),
+            gain,
             log,
             extra,
         )
@@ -711,7 +718,20 @@ def simulate_plant(
                 f"(need a real number in N m), got {type(out).__name__} {out!r}"
             )
         r = _external_step(
-            tab, xs, sc, ss, y, log, k, float(out), hold, bool(delay), add_k[k], T_Lm_k[k], d_L_k[k]
+            tab,
+            xs,
+            sc,
+            ss,
+            y,
+            log,
+            k,
+            float(out),
+            hold,
+            bool(delay),
+            gain,
+            add_k[k],
+            T_Lm_k[k],
+            d_L_k[k],
         )
         if r < 0:
             raise_for_status(-r, k, dt)
@@ -728,9 +748,10 @@ def simulate(
     servo: LoadServo | None = None,
     d_L: Any = None,
     sensors: SensorConfig | None = None,
-    delay: bool = False,
+    delay: bool | None = None,
     T_M_noise: Any = None,
     x0: tuple[float, float, float, float] | None = None,
+    torque_gain: float = 1.0,
 ) -> Trace:
     """Closed-loop run of the Fig. 7 controller on the plant, fully compiled.
 
@@ -753,13 +774,16 @@ def simulate(
         Load-side disturbance [N m].
     sensors : SensorConfig, optional
         What the controller measures (default ideal).
-    delay : bool
+    delay : bool, optional
         One-sample computation delay (the command computed at t_k is applied
-        from t_{k+1}).
+        from t_{k+1}); default ``design.delay``, the delay the controller is
+        aligned for.
     T_M_noise : array of length n, optional
         Added to the applied motor torque [N m].
     x0 : 4-tuple, optional
         Initial plant state (default at rest, middle of the dead zone).
+    torque_gain : float
+        Torque-constant error of the motor (see `simulate_plant`).
 
     Returns
     -------
@@ -778,8 +802,9 @@ def simulate(
         x0=x0,
         sensors=sensors,
         servo=servo,
-        delay=delay,
+        delay=design.delay if delay is None else delay,
         T_M_add=T_M_noise,
+        torque_gain=torque_gain,
     )
 
 

@@ -33,6 +33,7 @@ python-control and scipy.signal are imported where they are used.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -185,14 +186,34 @@ def zoh_matrices(params: PlantParams, dt: float) -> tuple[FloatArray, FloatArray
     """Zero-order-hold discretization ``x[k+1] = Ad x[k] + Bd u[k]`` of `matrices` at ``dt`` [s].
 
     Exact for inputs held over each period (the plant's timing convention,
-    `twoinertia.plant`); computed by `scipy.signal.cont2discrete`.
+    `twoinertia.plant`); computed by `scipy.signal.cont2discrete` (cached per
+    plant and ``dt``; the arrays are read-only).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant (in contact).
+    dt : float
+        Sampling period [s].
+
+    Returns
+    -------
+    Ad : ndarray, shape (4, 4)
+    Bd : ndarray, shape (4, 2)
     """
+    return _zoh(params, check_positive("dt", dt, "s"))
+
+
+@functools.lru_cache(maxsize=256)
+def _zoh(params: PlantParams, dt: float) -> tuple[FloatArray, FloatArray]:
     from scipy import signal
 
-    dt = check_positive("dt", dt, "s")
     A, B = matrices(params)
     Ad, Bd, *_ = signal.cont2discrete((A, B, np.eye(4), np.zeros((4, 2))), dt, method="zoh")
-    return np.asarray(Ad), np.asarray(Bd)
+    out = np.array(Ad), np.array(Bd)
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def discretize(

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from twoinertia.analysis import loop_report
-from twoinertia.design import MAX_MS
+from twoinertia.design import DesignCriteria
 from twoinertia.model import resonances
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.scenarios import CASES, CaseResult, base_design
@@ -475,7 +475,7 @@ def discrepancies(
                 f"one-sample delay has Ms {ideal_50.sensitivity_peak:.1f} with ideal velocities "
                 f"and is {bench_txt} with the bench's pseudo-differential velocities; "
                 f"design_controller lowers the LDOB to the highest cutoff meeting its rule "
-                f"Ms <= {MAX_MS:g} in LTC on the bench's loop, used in both modes.",
+                f"Ms <= {DesignCriteria().max_Ms:g} in LTC on the bench's loop.",
             }
         )
     for c in claims:

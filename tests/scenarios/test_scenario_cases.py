@@ -7,10 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from twoinertia.analysis import loop_report
 from twoinertia.compensation import tune_K_sig
 from twoinertia.design import _LDOB_GRID_HZ as LDOB_GRID_HZ
-from twoinertia.design import MAX_MS
+from twoinertia.design import evaluate_design
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.scenarios import CASES, CaseResult, base_design, get_case
 from twoinertia.scenarios.base import STUCK_BAND_NM
@@ -123,24 +122,15 @@ def test_defaults_are_shared_by_compared_cases() -> None:
     assert CASES["fig17_sine_sigmoid_paper_bench"].defaults["a"] == 5000.0
 
 
-def test_base_design_meets_the_margin_rule_in_both_modes() -> None:
-    p = PlantParams()
-    d = base_design(p)
+def test_base_design_meets_the_design_criteria_in_both_modes() -> None:
+    """The cases' controller meets every criterion of twoinertia.design; its LDOB cutoff is the
+    highest on the grid that does (the next higher one breaks Ms_ltc)."""
+    d = base_design(PlantParams())
     assert d.f_ldob_Hz in LDOB_GRID_HZ
-    linear = p.replace(eps=0.0)
-    for mode in ("jtc", "ltc"):
-        rep = loop_report(d.replace(mode=mode), linear, delay=True, sensors=d.sensors())
-        assert rep.stable
-        assert rep.sensitivity_peak <= MAX_MS
+    assert evaluate_design(d).ok
     higher = [f for f in LDOB_GRID_HZ if f > d.f_ldob_Hz]
-    if higher:  # the next higher cutoff breaks the rule (it is the highest that meets it)
-        rep = loop_report(
-            d.replace(mode="ltc", f_ldob_Hz=min(higher)),
-            linear,
-            delay=True,
-            sensors=d.sensors(),
-        )
-        assert not (rep.stable and rep.sensitivity_peak <= MAX_MS)
+    if higher:
+        assert not evaluate_design(d.replace(f_ldob_Hz=min(higher))).meets["Ms_ltc"]
 
 
 @pytest.fixture(scope="module")
