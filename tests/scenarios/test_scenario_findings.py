@@ -21,11 +21,11 @@ import pytest
 import twoinertia.scenarios as sc
 from twoinertia.analysis import loop_report
 from twoinertia.compensation import PAPER_SIGMOID, SigmoidModel
-from twoinertia.design import MAX_MS
+from twoinertia.design import DesignCriteria
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import REVERSAL_HALF_WINDOW_S, VIBRATION_DELAY_S
 from twoinertia.scenarios.fig04_05 import PAPER_F_ANTIRESONANCE_HZ, value_for_antiresonance
-from twoinertia.scenarios.fig07 import DESIGN_LOOPS, loop_reports
+from twoinertia.scenarios.fig07 import DESIGN_LOOPS, QUANTITIES, loop_reports
 
 NUMBER = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 # Numbers that are names, not values: case ids, figure/section/equation numbers.
@@ -114,7 +114,8 @@ def test_no_number_in_the_prose_is_typed_in() -> None:
         renders.append(sc.discrepancies(p, m, claims))
     constants = set(_numbers(f"{PAPER_SIGMOID.K_sig:.3f} {PAPER_SIGMOID.a:g} 71 57"))
     constants |= set(_numbers(f"{PAPER_SIGMOID.intercept * 1e3:.1f}"))  # the preset's own
-    constants |= set(_numbers(f"{MAX_MS:g}"))  # design_controller's rule Ms <= MAX_MS
+    constants |= set(_numbers(f"{DesignCriteria().max_Ms:g}"))  # the design criteria
+    constants |= set(_numbers(f"{DesignCriteria().max_overshoot_pct:g}"))
     constants |= set(_numbers(f"{REVERSAL_HALF_WINDOW_S * 1e3:g} {VIBRATION_DELAY_S:g}"))
     margins = {c.id: set(_numbers(c.margin)) for c in sc.CLAIMS}
     settings = [  # a finding may quote the settings its cases ran with
@@ -145,11 +146,15 @@ def test_loop_analyses_come_from_the_case_as_loop_report_gives_them() -> None:
     got = loop_reports(r)
     assert list(got) == [f"loop_{n}" for n in DESIGN_LOOPS]
     for name, rep in direct.items():
-        assert got[f"loop_{name}"] == rep.to_dict()
+        entry = got[f"loop_{name}"]
+        for q in QUANTITIES:
+            assert entry[q] == getattr(rep, q), (name, q)
+        assert entry["poles"] == [[float(z.real), float(z.imag)] for z in rep.poles]
     probe = loop_report(d.replace(mode="ltc", f_ldob_Hz=d.f_rfob_Hz), linear, True)
     assert r.metrics["ltc_ldob_at_rfob_delay_sensitivity_peak"] == pytest.approx(
         probe.sensitivity_peak, rel=MODEL_RTOL
     )
-    # The design docstring's finding: at the RFOB's 50 Hz the LTC loop has Ms of about 8.
-    assert r.metrics["ltc_ldob_at_rfob_delay_sensitivity_peak"] > 3.0
-    assert r.metrics["f_ldob_Hz"] < r.metrics["f_rfob_Hz"]
+    if r.metrics["f_ldob_Hz"] == r.metrics["f_rfob_Hz"]:  # the probe is the design's own LTC
+        assert r.metrics["ltc_ldob_at_rfob_bench_sensitivity_peak"] == pytest.approx(
+            r.metrics["ltc_bench_sensitivity_peak"], rel=MODEL_RTOL
+        )

@@ -8,11 +8,14 @@ plant (`PlantParams`, default Table I with eps = 6 mrad).
 
 Choices the paper does not state, shared by every compared case
 ---------------------------------------------------------------
-* **Controller.** One design for all cases: `design_controller(params,
-  delay=True)` (the bench has a one-sample delay; Section V says "the
+* **Controller.** One design for all cases: `design_controller(params)`, the
+  gains chosen by the criteria of `twoinertia.design` for the bench's loop
+  (one-sample delay, velocities from the encoder angles; Section V says "the
   conditions in the experiments are the same as those in the simulations"),
-  cached per plant. Section IV cases run it without the delay and with ideal
-  measurements; bench cases run it through `twoinertia.bench.run_bench`.
+  cached per plant. Section IV cases run the same gains without the delay and
+  with ideal measurements, the observers aligned for that and the LDOB cutoff
+  refitted for that loop (`ideal_design`, `twoinertia.design.ideal_variant`);
+  bench cases run the design through `twoinertia.bench.run_bench`.
   The FF pseudo-differential keeps the design's 100 Hz except where the paper
   lowers it to 10 Hz (Figs. 13, 14, 17, 18).
 * **Step** (Figs. 8, 10, 11, 15): ``STEP_AMPLITUDE_NM = 1 N m`` at
@@ -75,6 +78,7 @@ __all__ = [
     "CaseResult",
     "base_design",
     "data_case",
+    "ideal_design",
     "time_vector",
     "step_reference",
     "sine_reference",
@@ -296,17 +300,55 @@ def data_case(
 
 @functools.lru_cache(maxsize=8)
 def base_design(params: PlantParams) -> ControllerDesign:
-    """The controller of every case (cached per plant): `design_controller(params, delay=True)`.
+    """The controller of every case (cached per plant): `design_controller(params)`.
 
-    It picks the velocity loop, DOB, torque PI and the LDOB cutoff (checked in
-    the load-side torque mode too) by the margin rule of `twoinertia.design`,
-    for the bench's loop: one-sample delay and 500 Hz pseudo-differential
-    velocities (the design's `ControllerDesign.velocity`). The ideal simulations use
-    the same controller, so ideal and bench cases compare like with like.
+    It picks the velocity loop, DOB, torque PI and the LDOB cutoff by the
+    criteria of `twoinertia.design` (sensitivity peaks, the step overshoot,
+    the settling time) for the bench's loop: one-sample delay and the design's
+    pseudo-differential velocities (`ControllerDesign.velocity`).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The nominal plant.
+
+    Returns
+    -------
+    ControllerDesign
     """
     from twoinertia.design import design_controller
 
-    return design_controller(params, delay=True)
+    return design_controller(params)
+
+
+@functools.lru_cache(maxsize=8)
+def _ideal_ldob_Hz(params: PlantParams) -> float:
+    from twoinertia.design import ideal_variant
+
+    return ideal_variant(base_design(params), params).f_ldob_Hz
+
+
+def ideal_design(params: PlantParams, design: ControllerDesign) -> ControllerDesign:
+    """``design`` for the ideal Section IV loop: no delay, ideal velocities, its own LDOB.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The nominal plant (of `base_design`).
+    design : ControllerDesign
+        `base_design` with a case's changes (compensation, FF cutoff, mode).
+
+    Returns
+    -------
+    ControllerDesign
+        The same gains with the observers aligned for no delay, ideal velocity
+        measurement and the LDOB cutoff `twoinertia.design.ideal_variant` fits.
+    """
+    from twoinertia.sensors import VelocityEstimator
+
+    return design.replace(
+        delay=False, velocity=VelocityEstimator("ideal"), f_ldob_Hz=_ideal_ldob_Hz(params)
+    )
 
 
 def plant_with_eps(params: PlantParams, eps_mrad: float) -> PlantParams:
@@ -467,9 +509,10 @@ def run_loop(
 ) -> Trace:
     """Run the closed loop on the true plant with the dead zone ``s['eps_mrad']``.
 
-    ``bench=False``: a Section IV run, ideal measurements, no delay, load servo
-    per ``s['servo']``. ``bench=True``: a Section V run on
-    `twoinertia.bench.BenchConfig()` with the noise seed ``s['seed']``.
+    ``bench=False``: a Section IV run, ideal measurements, no delay (the
+    design's `ideal_design`), load servo per ``s['servo']``. ``bench=True``: a
+    Section V run on `twoinertia.bench.BenchConfig()` with the noise seed
+    ``s['seed']``.
     """
     plant = plant_with_eps(params, s["eps_mrad"])
     if bench:
@@ -481,7 +524,8 @@ def run_loop(
     from twoinertia.engine import LoadServo, simulate
 
     servo = LoadServo() if s.get("servo", True) else None
-    return simulate(plant, design, T_ref, s["duration_s"], servo=servo, d_L=d_L)
+    ideal = ideal_design(params, design)
+    return simulate(plant, ideal, T_ref, s["duration_s"], servo=servo, d_L=d_L)
 
 
 def step_case_ref(s: Mapping[str, Any], dt: float) -> tuple[np.ndarray, np.ndarray]:
