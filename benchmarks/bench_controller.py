@@ -47,7 +47,7 @@ def run(runs: int = 20) -> dict[str, dict[str, float]]:
     compiled = _median_time(lambda: simulate(params, design, ref, 2.0, servo=servo), runs)
 
     def python_loop() -> None:
-        rt = RealTimeController(design, velocity="pseudo")
+        rt = RealTimeController(design)
         simulate_plant(params, lambda k, tk, y: rt.step(y.theta_M, y.theta_L, ref[k]), 2.0)
 
     py = _median_time(python_loop, max(3, runs // 5))
