@@ -30,6 +30,7 @@ from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign, controller_step
 from twoinertia.engine import simulate
 from twoinertia.params import PlantParams
+from twoinertia.supervisor import Supervisor
 
 LINEAR = TABLE_I.replace(eps=0.0)
 DESIGN = ControllerDesign(
@@ -72,10 +73,13 @@ def test_step_response_of_the_linear_loop_is_the_compiled_closed_loop(velocity: 
 
 
 def _growth(torque_gain: float, n: int = 6000) -> float:
-    """RMS of T_s in the last quarter over the second quarter after a torsion kick."""
+    """RMS of T_s in the last quarter over the second quarter after a torsion kick.
+
+    The bare linear loop: the fault supervisor (which stops an unstable drive) is off.
+    """
     tr = simulate(
         LINEAR,
-        DESIGN,
+        DESIGN.replace(supervisor=Supervisor(enabled=False)),
         np.zeros(n),
         n * DT,
         sensors=DESIGN.sensors(),
@@ -168,8 +172,12 @@ def test_dead_zone_describing_function_matches_python_control(eps: float) -> Non
 def _torsion_amplitude(
     p: PlantParams, d: ControllerDesign, x0: tuple[float, float, float, float], n: int
 ) -> float:
-    """Half the peak-to-peak torsion over the last fifth of a run with T_ref = 0 from ``x0``."""
-    tr = simulate(p, d, np.zeros(n), n * DT, sensors=d.sensors(), x0=x0)
+    """Half the peak-to-peak torsion over the last fifth of a run with T_ref = 0 from ``x0``.
+
+    The bare loop: the fault supervisor (which stops a growing oscillation) is off.
+    """
+    bare = d.replace(supervisor=Supervisor(enabled=False))
+    tr = simulate(p, bare, np.zeros(n), n * DT, sensors=d.sensors(), x0=x0)
     dth = tr.dtheta[-n // 5 :]
     return float(0.5 * (np.max(dth) - np.min(dth)))
 

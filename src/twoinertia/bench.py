@@ -39,6 +39,12 @@ bandwidth torque sensor" and "to avoid exceeding maximum motor torque"):
 * **Load-side servo** -- the load motor holds the load with the PID position
   loop `twoinertia.engine.LoadServo` (its defaults, a 10 Hz loop), as in all
   the paper's results.
+* **Faults** -- none by default; ``fault`` injects one sensor fault
+  (`twoinertia.faults.Fault`: a NaN, stuck or jumping encoder, dropped
+  samples, a failed torque sensor) into what the controller measures, and the
+  run shows the supervisor's answer (`twoinertia.supervisor`; the latched
+  code is logged as ``extra['fault_code']``). The controller's supervisor
+  assumes the bench's ``encoder_bits``.
 
 Noise is drawn from ``numpy.random.default_rng`` streams spawned from the
 ``seed`` argument of `run_bench`, so a run is reproducible.
@@ -55,6 +61,7 @@ import numpy as np
 from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign
 from twoinertia.engine import LoadServo, Trace, n_steps, simulate
+from twoinertia.faults import Fault
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
 from twoinertia.sensors import SensorConfig
 
@@ -81,6 +88,8 @@ class BenchConfig:
         Motor torque limit [N m], > 0 (``math.inf`` for none).
     servo : LoadServo or None
         Load-side position servo; None leaves the load free.
+    fault : Fault or None
+        A sensor fault injected into the run (`twoinertia.faults`); None: none.
     """
 
     encoder_bits: int = 20
@@ -90,6 +99,7 @@ class BenchConfig:
     motor_torque_noise_Nm: float = 0.005
     T_max: float = 5.0
     servo: LoadServo | None = field(default_factory=LoadServo)
+    fault: Fault | None = None
 
     def __post_init__(self) -> None:
         SensorConfig(encoder_bits=self.encoder_bits)  # validates the encoder
@@ -102,6 +112,10 @@ class BenchConfig:
             raise ParameterError(
                 f"servo must be a LoadServo or None, got {type(self.servo).__name__}"
             )
+        if self.fault is not None and not isinstance(self.fault, Fault):
+            raise ParameterError(
+                f"fault must be a twoinertia.faults.Fault or None, got {type(self.fault).__name__}"
+            )
 
     @property
     def resolution(self) -> float:
@@ -113,7 +127,7 @@ class BenchConfig:
         return _replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
-        """All settings, JSON-ready (the servo as its gains, or None)."""
+        """All settings, JSON-ready (the servo as its gains, the fault as its fields, or None)."""
         d = asdict(self)
         d["servo"] = None if self.servo is None else asdict(self.servo)
         return d
@@ -160,6 +174,12 @@ def run_bench(
     Trace
         As `twoinertia.engine.simulate`, with ``extra['T_s_measured']`` [N m]
         (torque-sensor reading at ``t_k``) added.
+
+    Raises
+    ------
+    SimulationError
+        As `twoinertia.engine.simulate`: the run diverged, or the supervisor
+        stopped the drive before ``config.fault`` started.
     """
     config = BenchConfig() if config is None else config
     if not isinstance(config, BenchConfig):
@@ -171,6 +191,8 @@ def run_bench(
     T_max = min(design.T_max, config.T_max)
     if T_max != design.T_max:
         design = design.replace(T_max=T_max)
+    fault = config.fault
+    sensor_fault = fault is not None and fault.kind == "torque_sensor"
     trace = simulate(
         params,
         design,
@@ -182,9 +204,13 @@ def run_bench(
         delay=config.delay,
         T_M_noise=_noise(rng_motor, config.motor_torque_noise_Nm, n),
         x0=x0,
+        fault=None if sensor_fault else fault,
     )
     sensor = LowPass1(config.torque_sensor_cutoff_Hz, design.dt).simulate(trace.T_s)
     noise = _noise(rng_sensor, config.torque_sensor_noise_Nm, n)
     if noise is not None:
         sensor = sensor + noise
+    if sensor_fault:
+        k0, k1 = fault.samples(design.dt, n)  # type: ignore[union-attr]
+        sensor[k0:k1] = fault.reading_Nm  # type: ignore[union-attr]
     return _replace(trace, extra={**trace.extra, "T_s_measured": sensor})

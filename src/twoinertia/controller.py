@@ -49,11 +49,20 @@ name         block                                       in Fig. 7
 
 The coefficient vector `ControllerDesign.coef` that the compiled step reads is
 the concatenation of the blocks' own coefficient arrays in the order of
-`COEF`, followed by the switches ``options = [ff_on, fb_on, ltc, T_max]``;
-the state vector follows `STATE`. Both layouts are computed once from the
-blocks' sizes (`twoinertia.blocks.Layout`). The velocity estimator is not part
+`COEF`, followed by the switches ``options = [ff_on, fb_on, ltc, T_max,
+delay]`` and the supervisor's coefficients; the state vector follows
+`STATE`. Both layouts are computed once from the blocks' sizes
+(`twoinertia.blocks.Layout`). The velocity estimator is not part
 of `controller_step` (which takes velocities); the real-time API and the bench
 run it before the step.
+
+Supervision. `supervised_step` is what runs in the deployed controller
+(`twoinertia.realtime`) and in the simulator (`twoinertia.engine`): the
+`twoinertia.supervisor` checks the sample's angles, velocities and references,
+runs `controller_step` if they pass and otherwise latches a fault and holds,
+then ramps the command to zero. Its coefficients and state are the parts
+``supervisor`` of `COEF` and `STATE` (settings `ControllerDesign.supervisor`).
+Without a fault it returns `controller_step`'s command unchanged, bit for bit.
 """
 
 from __future__ import annotations
@@ -65,7 +74,7 @@ from typing import Any
 
 import numpy as np
 
-from twoinertia._jit import kernel
+from twoinertia._jit import kernel, kernel_inline
 from twoinertia.blocks import (
     PI,
     DiscreteTF,
@@ -91,8 +100,27 @@ from twoinertia.observers import (
 )
 from twoinertia.params import PlantParams, check_positive
 from twoinertia.sensors import SensorConfig, VelocityEstimator
+from twoinertia.supervisor import (
+    COMMAND_NONFINITE,
+    S_CODE,
+    S_LATCHED,
+    Supervisor,
+    check_inputs,
+    latch,
+    safe_output,
+    supervising,
+)
 
-__all__ = ["BLOCK_SIGNALS", "COEF", "OUT", "STATE", "ControllerDesign", "controller_step"]
+__all__ = [
+    "BLOCK_SIGNALS",
+    "COEF",
+    "FAULT_CODE",
+    "OUT",
+    "STATE",
+    "ControllerDesign",
+    "controller_step",
+    "supervised_step",
+]
 
 _N_OPTIONS = 5  # [ff_on, fb_on, ltc, T_max, delay]
 
@@ -108,6 +136,7 @@ COEF = Layout(
         ("inv_K", PGain.N_COEF),
         ("comp", BacklashCompensation.N_COEF),
         ("options", _N_OPTIONS),
+        ("supervisor", Supervisor.N_COEF),
     ]
 )
 """Coefficient layout of `controller_step`: the blocks' arrays, concatenated."""
@@ -130,6 +159,7 @@ STATE = Layout(
         ("sat_prev", 1),
         ("sat_prev2", 1),
         *((name, 1) for name in _OUTPUTS),
+        ("supervisor", Supervisor.N_STATE),
     ]
 )
 """State layout of `controller_step`: the blocks' states, then the registers."""
@@ -139,6 +169,10 @@ N_DYN = STATE.offset("sat_prev")
 STATE_SIZE = STATE.size
 OUT = {name: STATE.offset(name) for name in _OUTPUTS}
 """Signal name -> state slot holding its latest value."""
+FAULT_CODE = STATE.offset("supervisor") + S_CODE
+"""State slot of the latched fault code (`twoinertia.supervisor.FaultCode`; 0 = no fault)."""
+FAULT_LATCHED = STATE.offset("supervisor") + S_LATCHED
+"""State slot of the latch flag (1.0 while a fault is latched)."""
 
 # Offsets as module constants: numba compiles module-level ints as constants.
 _C_P = COEF.offset("C_P")
@@ -177,6 +211,10 @@ _S_W_REF = OUT["omega_M_ref"]
 _S_DW_FF = OUT["dw_ff"]
 _S_DW_FB = OUT["dw_fb"]
 _S_T_S_REF = OUT["T_s_ref"]
+_C_SUP = COEF.offset("supervisor")
+_N_SUP = Supervisor.N_COEF
+_S_SUP = STATE.offset("supervisor")
+_NS_SUP = Supervisor.N_STATE
 
 
 @kernel
@@ -269,6 +307,50 @@ def controller_step(coef, state, omega_M, omega_L, T_ref, T_Lm):
     return T_M
 
 
+@kernel_inline
+def supervised_step(coef, state, y, T_ref, T_Lm, valid):
+    """One sample of the supervised controller; returns the motor torque command [N m].
+
+    `controller_step` behind the checks of `twoinertia.supervisor`: on a
+    failed check the fault latches (`FAULT_CODE`) and the command holds the
+    last good one, then ramps to zero; the controller's state is left as it
+    was before the faulty sample.
+
+    Parameters
+    ----------
+    coef : numpy.ndarray
+        `ControllerDesign.coef` (layout `COEF`).
+    state : numpy.ndarray
+        Length `STATE_SIZE` (layout `STATE`), updated in place.
+    y : numpy.ndarray
+        ``[theta_M, theta_L, omega_M, omega_L]`` received at ``t_k`` [rad, rad/s].
+    T_ref, T_Lm : float
+        As `controller_step` [N m].
+    valid : float
+        1.0 for a received sample, 0.0 for a dropped one (its ``y`` is ignored).
+
+    Returns
+    -------
+    float
+        The motor-torque command [N m]: finite and within ``T_max`` whatever the inputs.
+    """
+    sc = coef[_C_SUP : _C_SUP + _N_SUP]
+    ss = state[_S_SUP : _S_SUP + _NS_SUP]
+    if not supervising(sc):
+        return controller_step(coef, state, y[2], y[3], T_ref, T_Lm)
+    if ss[S_LATCHED] == 0.0:
+        T_prev = state[_S_TM_PREV]
+        T_last = state[_S_TM_PREV2] if coef[_C_OPT + 4] != 0.0 else T_prev
+        code = check_inputs(sc, ss, y, T_ref, T_Lm, valid, T_last)
+        if code == 0:
+            T_M = controller_step(coef, state, y[2], y[3], T_ref, T_Lm)
+            if math.isfinite(T_M):
+                return T_M
+            code = COMMAND_NONFINITE
+        latch(ss, code, T_prev)
+    return safe_output(sc, ss)
+
+
 BLOCK_SIGNALS: dict[str, tuple[list[str], list[str]]] = {
     "C_P": (["omega_M_err"], ["T_P"]),
     "Q_FF": (["omega_M_ref"], ["T_ff"]),
@@ -346,6 +428,9 @@ class ControllerDesign:
         How the deployed controller (`twoinertia.realtime`, the simulated
         bench) gets omega_M, omega_L from the encoder angles; default the
         pseudo-differential at `twoinertia.sensors.DEFAULT_VELOCITY_CUTOFF_HZ`.
+    supervisor : Supervisor
+        Fault detection and safe stop of `supervised_step`
+        (`twoinertia.supervisor`; its thresholds use ``nominal`` and ``dt``).
 
     Attributes
     ----------
@@ -376,6 +461,7 @@ class ControllerDesign:
     ldob_match: bool = True
     prewarp_above_Hz: float | None = 100.0
     velocity: VelocityEstimator = field(default_factory=VelocityEstimator)
+    supervisor: Supervisor = field(default_factory=Supervisor)
     blocks: dict[str, Any] = field(init=False, repr=False, compare=False)
     coef: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -388,6 +474,11 @@ class ControllerDesign:
             raise ParameterError(
                 "velocity must be a twoinertia.sensors.VelocityEstimator, got "
                 f"{type(self.velocity).__name__} {self.velocity!r}"
+            )
+        if not isinstance(self.supervisor, Supervisor):
+            raise ParameterError(
+                "supervisor must be a twoinertia.supervisor.Supervisor, got "
+                f"{type(self.supervisor).__name__} {self.supervisor!r}"
             )
         dt = check_positive("dt", self.dt, "s")
         check_positive("f_vel_Hz", self.f_vel_Hz, "Hz")
@@ -416,6 +507,7 @@ class ControllerDesign:
                 1.0 if self.delay else 0.0,
             ]
         )
+        parts["supervisor"] = self.supervisor.coefficients(dt, self.nominal)
         coef = COEF.pack(parts)
         coef.flags.writeable = False
         object.__setattr__(self, "blocks", blocks)
@@ -527,6 +619,7 @@ class ControllerDesign:
         d: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
         d["nominal"] = self.nominal.to_dict()
         d["velocity"] = asdict(self.velocity)
+        d["supervisor"] = asdict(self.supervisor)
         d["K_P"] = self.K_P
         d["tau_p"] = self.tau_p
         d["torque_pi"] = self.torque_pi

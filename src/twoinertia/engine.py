@@ -41,11 +41,14 @@ import numpy as np
 
 from twoinertia._jit import kernel, kernel_inline
 from twoinertia.blocks import PID, pid_step
-from twoinertia.controller import OUT, ControllerDesign, controller_step
+from twoinertia.controller import FAULT_CODE, OUT, ControllerDesign, supervised_step
 from twoinertia.errors import ParameterError, SimulationError
+from twoinertia.faults import N_COEF as FAULT_N_COEF
+from twoinertia.faults import Fault, inject
 from twoinertia.params import PlantParams, check_finite, check_positive
 from twoinertia.plant import initial_state, joint_torque, plant_advance, plant_table
-from twoinertia.sensors import SensorConfig, sense
+from twoinertia.sensors import SensorConfig, quantize, sense
+from twoinertia.supervisor import describe
 
 __all__ = [
     "JointTorqueControl",
@@ -225,10 +228,22 @@ def _is_real(v: Any) -> bool:
 
 # Controller kinds of the compiled loop.
 TORQUE_INPUT, VELOCITY_PI, LINEAR, FIG7 = 0, 1, 2, 3
-EXTRA = ("T_s_hat", "d_L_hat", "T_s_ref", "omega_M_ref", "dw_ff", "dw_fb", "T_M_cmd", "T_ref")
-"""Signals a `JointTorqueControl` run logs besides the plant's (``Trace.extra``)."""
+EXTRA = (
+    "T_s_hat",
+    "d_L_hat",
+    "T_s_ref",
+    "omega_M_ref",
+    "dw_ff",
+    "dw_fb",
+    "T_M_cmd",
+    "T_ref",
+    "fault_code",
+)
+"""Signals a `JointTorqueControl` run logs besides the plant's (``Trace.extra``);
+``fault_code`` is the supervisor's latched `twoinertia.supervisor.FaultCode` (0: none)."""
 _S_T_S_HAT, _S_D_L_HAT, _S_T_S_REF = OUT["T_s_hat"], OUT["d_L_hat"], OUT["T_s_ref"]
 _S_W_REF, _S_DW_FF, _S_DW_FB = OUT["omega_M_ref"], OUT["dw_ff"], OUT["dw_fb"]
+_S_FAULT = FAULT_CODE
 
 
 @kernel
@@ -264,10 +279,10 @@ def _linear_step(c, s, y, ref, k):
 
 
 @kernel_inline
-def _command(kind, c, s, y, ref, k, T_Lm):
+def _command(kind, c, s, y, ref, k, T_Lm, valid):
     """The controller's motor-torque command at sample ``k`` [N m]."""
     if kind == FIG7:
-        return controller_step(c, s, y[2], y[3], ref[0, k], T_Lm)
+        return supervised_step(c, s, y, ref[0, k], T_Lm, valid)
     if kind == VELOCITY_PI:
         e = ref[0, k] - y[2]
         u = c[0] * e + c[1] * s[0]
@@ -298,18 +313,29 @@ def _run(
     theta_L_ref,
     delay,
     gain,
+    fault,
+    fault_state,
+    xm,
     log,
     extra,
 ):
     """The whole run; returns (status, last step, events). See the module docstring."""
     events = 0
     held = 0.0
+    valid = 1.0
+    faulty = fault[0] != 0.0
     for k in range(log.shape[1]):
-        sense(sc, ss, xs, y)
+        if faulty:  # the controller's encoders see xm; the servo reads its own
+            valid = inject(fault, fault_state, k, xs, xm)
+            sense(sc, ss, xm, y)
+            theta_L_servo = quantize(xs[1], sc[0])
+        else:
+            sense(sc, ss, xs, y)
+            theta_L_servo = y[1]
         T_Lm_k = T_Lm[k]
         if use_servo:
-            T_Lm_k += pid_step(servo_coef, servo_state, theta_L_ref[k] - y[1], 0)
-        u = _command(kind, c, s, y, ref, k, T_Lm_k)
+            T_Lm_k += pid_step(servo_coef, servo_state, theta_L_ref[k] - theta_L_servo, 0)
+        u = _command(kind, c, s, y, ref, k, T_Lm_k, valid)
         if delay:
             T_apply = held
             held = u
@@ -324,6 +350,7 @@ def _run(
             extra[5, k] = s[_S_DW_FB]
             extra[6, k] = u
             extra[7, k] = ref[0, k]
+            extra[8, k] = s[_S_FAULT]
         r = log_and_advance(tab, xs, log, k, gain * T_apply + T_add[k], T_Lm_k, d_L[k])
         if r < 0:
             return -r, k, events
@@ -343,6 +370,21 @@ def _external_step(tab, xs, sc, ss, y, log, k, u, hold, delay, gain, T_add, T_Lm
     if r >= 0:
         sense(sc, ss, xs, y)
     return r
+
+
+def _raise_for_trip(codes: np.ndarray, dt: float, k_fault: float | None) -> None:
+    """Raise if the supervisor stopped the drive with no fault injected, or before it."""
+    hit = np.flatnonzero(codes)
+    if hit.size == 0 or (k_fault is not None and hit[0] >= k_fault):
+        return
+    k = int(hit[0])
+    when = "with no fault injected" if k_fault is None else "before the injected fault"
+    raise SimulationError(
+        f"the controller's supervisor stopped the drive at step {k} (t = {k * dt:.6g} s) "
+        f"{when}: {describe(int(codes[k]))}; the loop is unstable or the plant is outside "
+        "the supervisor's model (twoinertia.supervisor.Supervisor: omega_max, model_error; "
+        "enabled=False to see the unsupervised run)"
+    )
 
 
 def raise_for_status(status: int, k: int, dt: float, what: str = "controller") -> None:
@@ -608,6 +650,7 @@ def simulate_plant(
     delay: bool = False,
     T_M_add: Any = None,
     torque_gain: float = 1.0,
+    fault: Fault | None = None,
 ) -> Trace:
     """Run the plant under a controller and log it at ``t_k = k dt``.
 
@@ -641,6 +684,9 @@ def simulate_plant(
     torque_gain : float
         Factor between the command and the torque the motor produces (a
         torque-constant error; 1 = exact), applied before ``T_M_add``.
+    fault : Fault, optional
+        A sensor fault applied to what the controller measures
+        (`twoinertia.faults`; built-in controllers only).
 
     Returns
     -------
@@ -650,7 +696,10 @@ def simulate_plant(
     Raises
     ------
     SimulationError
-        If the controller returns NaN/inf, the state diverges, or contacts chatter.
+        If the controller returns NaN/inf, the state diverges, or contacts
+        chatter; or if the supervisor of a `JointTorqueControl` stops the
+        drive before ``fault`` starts (or with no fault injected): the loop
+        itself misbehaved.
     """
     n, tab, xs, sc, ss = _setup(params, duration, dt, x0, sensors)
     u_Lm = input_array("T_Lm", T_Lm, n, dt)
@@ -659,8 +708,14 @@ def simulate_plant(
     gain = check_finite("torque_gain", torque_gain)
     log = np.empty((N_LOG, n))
     builtin = _as_builtin(controller)
+    if fault is not None and not isinstance(fault, Fault):
+        raise ParameterError(f"fault must be a twoinertia.faults.Fault, got {type(fault).__name__}")
     if builtin is not None:
         run = builtin.compiled(n, dt)
+        if fault is None:
+            fault_coef = np.zeros(FAULT_N_COEF)
+        else:
+            fault_coef = fault.coefficients(dt, n, float(sc[0]))
         if servo is not None:
             if not isinstance(servo, LoadServo):
                 raise ParameterError(f"servo must be a LoadServo, got {type(servo).__name__}")
@@ -689,20 +744,26 @@ def simulate_plant(
             theta_ref,
             bool(delay),
             gain,
+            fault_coef,
+            Fault.initial_state(),
+            np.empty(4),
             log,
             extra,
         )
         raise_for_status(status, k, dt, type(builtin).__name__)
-        return Trace.from_log(log, dt, events, {name: extra[i] for i, name in enumerate(run.extra)})
+        logged = {name: extra[i] for i, name in enumerate(run.extra)}
+        if run.kind == FIG7:
+            _raise_for_trip(logged["fault_code"], dt, None if fault is None else fault_coef[1])
+        return Trace.from_log(log, dt, events, logged)
     if not callable(controller):
         raise ParameterError(
             "controller must be a callable controller(k, t, y) -> T_M, a built-in compiled "
             f"controller or a python-control system, got {type(controller).__name__}"
         )
-    if servo is not None:
+    if servo is not None or fault is not None:
         raise ParameterError(
-            "servo is supported with built-in controllers only; add the load-side command "
-            "through T_Lm, or use a built-in controller"
+            "servo and fault are supported with built-in controllers only; add the load-side "
+            "command through T_Lm, or use a built-in controller"
         )
     y = np.empty(4)
     sense(sc, ss, xs, y)
@@ -752,10 +813,13 @@ def simulate(
     T_M_noise: Any = None,
     x0: tuple[float, float, float, float] | None = None,
     torque_gain: float = 1.0,
+    fault: Fault | None = None,
 ) -> Trace:
     """Closed-loop run of the Fig. 7 controller on the plant, fully compiled.
 
     `simulate_plant` with `JointTorqueControl(design, T_ref)` at ``design.dt``.
+    The controller runs supervised (`twoinertia.controller.supervised_step`);
+    with encoders in ``sensors`` its supervisor assumes their resolution.
 
     Parameters
     ----------
@@ -784,15 +848,25 @@ def simulate(
         Initial plant state (default at rest, middle of the dead zone).
     torque_gain : float
         Torque-constant error of the motor (see `simulate_plant`).
+    fault : Fault, optional
+        A sensor fault injected into what the controller measures (`twoinertia.faults`).
 
     Returns
     -------
     Trace
         With ``extra`` signals: T_s_hat, d_L_hat, T_s_ref, omega_M_ref, dw_ff,
-        dw_fb, T_M_cmd (command before delay/noise), T_ref.
+        dw_fb, T_M_cmd (command before delay/noise), T_ref, fault_code.
+
+    Raises
+    ------
+    SimulationError
+        As `simulate_plant` (a supervisor trip that no injected fault explains included).
     """
     if not isinstance(design, ControllerDesign):
         raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
+    bits = sensors.encoder_bits if isinstance(sensors, SensorConfig) else None
+    if bits is not None and bits != design.supervisor.encoder_bits:
+        design = design.replace(supervisor=design.supervisor.replace(encoder_bits=bits))
     return simulate_plant(
         params,
         JointTorqueControl(design, T_ref),
@@ -805,6 +879,7 @@ def simulate(
         delay=design.delay if delay is None else delay,
         T_M_add=T_M_noise,
         torque_gain=torque_gain,
+        fault=fault,
     )
 
 
