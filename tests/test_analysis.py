@@ -29,6 +29,7 @@ from twoinertia.analysis import (
 from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign, controller_step
 from twoinertia.engine import simulate
+from twoinertia.errors import SimulationError
 from twoinertia.params import PlantParams
 from twoinertia.supervisor import Supervisor
 
@@ -75,17 +76,22 @@ def test_step_response_of_the_linear_loop_is_the_compiled_closed_loop(velocity: 
 def _growth(torque_gain: float, n: int = 6000) -> float:
     """RMS of T_s in the last quarter over the second quarter after a torsion kick.
 
-    The bare linear loop: the fault supervisor (which stops an unstable drive) is off.
+    The bare linear loop: the fault supervisor (which stops an unstable drive) is off;
+    a loop the engine stops as diverging (`SimulationError`) grew without bound.
     """
-    tr = simulate(
-        LINEAR,
-        DESIGN.replace(supervisor=Supervisor(enabled=False)),
-        np.zeros(n),
-        n * DT,
-        sensors=DESIGN.sensors(),
-        torque_gain=torque_gain,
-        x0=(0.01, 0.0, 0.0, 0.0),
-    )
+    try:
+        tr = simulate(
+            LINEAR,
+            DESIGN.replace(supervisor=Supervisor(enabled=False)),
+            np.zeros(n),
+            n * DT,
+            sensors=DESIGN.sensors(),
+            torque_gain=torque_gain,
+            x0=(0.01, 0.0, 0.0, 0.0),
+        )
+    except SimulationError as exc:
+        assert "diverged" in str(exc)
+        return math.inf
     q = n // 4
     a = np.sqrt(np.mean(tr.T_s[q : 2 * q] ** 2))
     b = np.sqrt(np.mean(tr.T_s[-q:] ** 2))
@@ -174,10 +180,15 @@ def _torsion_amplitude(
 ) -> float:
     """Half the peak-to-peak torsion over the last fifth of a run with T_ref = 0 from ``x0``.
 
-    The bare loop: the fault supervisor (which stops a growing oscillation) is off.
+    The bare loop: the fault supervisor (which stops a growing oscillation) is off;
+    a loop the engine stops as diverging (`SimulationError`) grew without bound.
     """
     bare = d.replace(supervisor=Supervisor(enabled=False))
-    tr = simulate(p, bare, np.zeros(n), n * DT, sensors=d.sensors(), x0=x0)
+    try:
+        tr = simulate(p, bare, np.zeros(n), n * DT, sensors=d.sensors(), x0=x0)
+    except SimulationError as exc:
+        assert "diverged" in str(exc)
+        return math.inf
     dth = tr.dtheta[-n // 5 :]
     return float(0.5 * (np.max(dth) - np.min(dth)))
 

@@ -68,6 +68,11 @@ __all__ = [
 _COLS = ("theta_M", "theta_L", "omega_M", "omega_L", "T_s", "T_M", "T_Lm", "d_L")
 N_LOG = len(_COLS)
 OK, BAD_INPUT, ZENO, BAD_STATE = 0, 1, 2, 3
+THETA_LIMIT = 1e9
+"""Divergence bound on ``|theta_M|, |theta_L|`` [rad]: beyond it a double cannot resolve
+a 20-bit encoder count (its spacing there is 1.2e-7 rad, 50 times finer than a count)."""
+OMEGA_LIMIT = 1e5
+"""Divergence bound on ``|omega_M|, |omega_L|`` [rad/s] (about a million rpm: no drive)."""
 
 
 class Measurement(NamedTuple):
@@ -194,7 +199,8 @@ def log_and_advance(tab, xs, log, k, T_M, T_Lm, d_L):
     """Log row ``k`` (state at ``t_k`` and the inputs), then advance over one period.
 
     Returns the number of located mode switches (>= 0), or minus a status
-    code: -BAD_INPUT (non-finite T_M), -ZENO, -BAD_STATE.
+    code: -BAD_INPUT (non-finite T_M), -ZENO, -BAD_STATE (a non-finite state,
+    or one beyond `THETA_LIMIT` or `OMEGA_LIMIT`: the loop diverges).
     """
     if not math.isfinite(T_M):
         return -BAD_INPUT
@@ -209,11 +215,11 @@ def log_and_advance(tab, xs, log, k, T_M, T_Lm, d_L):
     ev = plant_advance(tab, xs, T_M, T_Lm - d_L)
     if ev < 0:
         return -ZENO
-    if not (
-        math.isfinite(xs[0])
-        and math.isfinite(xs[1])
-        and math.isfinite(xs[2])
-        and math.isfinite(xs[3])
+    if not (  # also false for NaN
+        abs(xs[0]) <= THETA_LIMIT
+        and abs(xs[1]) <= THETA_LIMIT
+        and abs(xs[2]) <= OMEGA_LIMIT
+        and abs(xs[3]) <= OMEGA_LIMIT
     ):
         return -BAD_STATE
     return ev
@@ -387,8 +393,32 @@ def _raise_for_trip(codes: np.ndarray, dt: float, k_fault: float | None) -> None
     )
 
 
-def raise_for_status(status: int, k: int, dt: float, what: str = "controller") -> None:
-    """Turn a kernel status code into a `SimulationError` naming the step and time."""
+_BOUNDS = (
+    ("theta_M", "rad", THETA_LIMIT),
+    ("theta_L", "rad", THETA_LIMIT),
+    ("omega_M", "rad/s", OMEGA_LIMIT),
+    ("omega_L", "rad/s", OMEGA_LIMIT),
+)
+
+
+def raise_for_status(
+    status: int, k: int, dt: float, what: str = "controller", state: np.ndarray | None = None
+) -> None:
+    """Turn a kernel status code into a `SimulationError` naming the step, time and signal.
+
+    Parameters
+    ----------
+    status : int
+        A status code of `log_and_advance` (``OK`` returns).
+    k : int
+        The step it occurred at.
+    dt : float
+        Sampling period [s].
+    what : str
+        The controller's name, for a non-finite command.
+    state : ndarray, optional
+        The plant state after the failed step: a divergence names its signals.
+    """
     if status == OK:
         return
     t = k * dt
@@ -403,7 +433,20 @@ def raise_for_status(status: int, k: int, dt: float, what: str = "controller") -
             f"(t = {t:.6g} s); add contact damping (c_contact) or reduce dt"
         )
     else:
-        msg = f"the plant state diverged at step {k} (t = {t:.6g} s); the loop is unstable"
+        bad = (
+            []
+            if state is None
+            else [
+                f"{name} = {state[i]:.4g} {unit} (bound {limit:g})"
+                for i, (name, unit, limit) in enumerate(_BOUNDS)
+                if not abs(state[i]) <= limit
+            ]
+        )
+        msg = (
+            f"the plant state under {what} diverged over step {k} "
+            f"(t = {t:.6g} to {t + dt:.6g} s): "
+            f"{', '.join(bad) or 'non-finite'}; the loop is unstable"
+        )
     raise SimulationError(msg)
 
 
@@ -750,7 +793,7 @@ def simulate_plant(
             log,
             extra,
         )
-        raise_for_status(status, k, dt, type(builtin).__name__)
+        raise_for_status(status, k, dt, type(builtin).__name__, xs)
         logged = {name: extra[i] for i, name in enumerate(run.extra)}
         if run.kind == FIG7:
             _raise_for_trip(logged["fault_code"], dt, None if fault is None else fault_coef[1])
@@ -795,7 +838,7 @@ def simulate_plant(
             d_L_k[k],
         )
         if r < 0:
-            raise_for_status(-r, k, dt)
+            raise_for_status(-r, k, dt, state=xs)
         events += r
     return Trace.from_log(log, dt, events)
 
