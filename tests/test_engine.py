@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -16,19 +17,24 @@ from conftest import (
     bench_a_omega_ref,
     bench_a_pi,
 )
+from twoinertia.design import design_controller
 from twoinertia.engine import (
+    OMEGA_LIMIT,
     LinearController,
+    LoadServo,
     Measurement,
     TorqueInput,
     Trace,
     VelocityPI,
     plant_iosystem,
     plant_x0,
+    simulate,
     simulate_plant,
 )
 from twoinertia.errors import SimulationError
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.sensors import SensorConfig, quantize
+from twoinertia.supervisor import Supervisor
 
 P = TABLE_I
 N = 1000
@@ -169,6 +175,41 @@ def test_diverging_compiled_loop_raises_naming_the_step() -> None:
     # Positive feedback of 10 N m s/rad on a 1e-3 kg m^2 inertia: e-folding in 0.1 ms.
     with pytest.raises(SimulationError, match=r"VelocityPI.*step \d+ \(t = "):
         simulate_plant(P, VelocityPI(-10.0, 0.0, 1.0), 2.0)
+
+
+_DIVERGED = r"diverged over step (\d+) \(t = ([\d.e-]+) to [\d.e-]+ s\): omega_M = \S+ rad/s"
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_divergence_stops_at_the_first_step_beyond_the_bounds(compiled: bool) -> None:
+    """The named step ``k`` is the first whose end state ``x(t_{k+1})`` leaves
+    ``|omega| <= OMEGA_LIMIT``: a run of ``k`` samples stays inside, one of ``k + 1`` stops."""
+    # Positive velocity feedback of 1 N m s/rad: e-folding in about 1 ms.
+    ctrl = VelocityPI(-1.0, 0.0, 1.0) if compiled else (lambda k, t, y: -(1.0 - y.omega_M))
+    with pytest.raises(SimulationError, match=_DIVERGED) as info:
+        simulate_plant(P, ctrl, 2.0)
+    k_s, t_s = re.search(_DIVERGED, str(info.value)).groups()  # type: ignore[union-attr]
+    k = int(k_s)
+    assert float(t_s) == pytest.approx(k * DT)
+    assert 0 < k < 200  # stopped early: a double would overflow only after ~1e4 steps
+    inside = simulate_plant(P, ctrl, k * DT)
+    assert np.all(np.abs(inside.omega_M) <= OMEGA_LIMIT)
+    with pytest.raises(SimulationError, match=f"step {k} "):
+        simulate_plant(P, ctrl, (k + 1) * DT)
+
+
+def test_an_unstable_fig7_design_stops_with_the_step_time_and_signal() -> None:
+    """A forced design with the torque loop faster than the velocity loop (which
+    `design_controller` refuses without ``force``): the supervisor stops the drive, or,
+    disabled, the divergence guard stops the run; both name the step and the time."""
+    with pytest.warns(RuntimeWarning, match="torque PI"):
+        bad = design_controller(P, f_vel_Hz=50.0, f_torque_Hz=150.0, force=True)
+    linear = P.replace(eps=0.0)
+    with pytest.raises(SimulationError, match=r"step \d+ \(t = [\d.e-]+ "):
+        simulate(linear, bad, 1.0, 2.0, servo=LoadServo())
+    bare = bad.replace(supervisor=Supervisor(enabled=False))
+    with pytest.raises(SimulationError, match=f"JointTorqueControl {_DIVERGED}"):
+        simulate(linear, bare, 1.0, 2.0, servo=LoadServo())
 
 
 @pytest.mark.parametrize("duration", [0.00123, 1.00025 + 1e-4, 1e-4])

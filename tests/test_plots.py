@@ -17,7 +17,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from twoinertia.params import ParameterError
-from twoinertia.plots import FIGURES, paper, save_png
+from twoinertia.plots import FIGURES, faults, paper, save_png
 from twoinertia.scenarios import CASES, CaseResult
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -75,10 +75,10 @@ def test_the_wrong_number_of_axes_is_a_clear_error(results) -> None:
 
 
 def test_every_plot_function_takes_ax_and_returns_a_figure() -> None:
-    names = [n for n in paper.__all__ if n.startswith("plot_")]
+    names = [(m, n) for m in (paper, faults) for n in m.__all__ if n.startswith("plot_")]
     assert len(names) == len(FIGURES) + 1  # one per figure group, and plot_case
-    for name in names:
-        sig = inspect.signature(getattr(paper, name))
+    for module, name in names:
+        sig = inspect.signature(getattr(module, name))
         assert sig.parameters["ax"].default is None, name
         assert sig.parameters["ax"].kind is inspect.Parameter.KEYWORD_ONLY, name
         assert sig.return_annotation == "Figure", name

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from twoinertia.plots import paper
+from twoinertia.plots.faults import plot_fig11_fault
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -94,6 +95,13 @@ FIGURES: tuple[PaperFigure, ...] = (
         "Bench step: RFOB estimate (blue) vs torque sensor (red dashed).",
         ("fig11_step_bench",),
         paper.plot_fig11,
+    ),
+    PaperFigure(
+        "fig11_fault",
+        "Bench step with a motor-encoder jump: supervised safe stop (blue) vs the "
+        "supervisor disabled (red dashed); joint torque, motor torque, fault flag.",
+        ("fig11_fault_jump_bench",),
+        plot_fig11_fault,
     ),
     PaperFigure(
         "fig12_13",

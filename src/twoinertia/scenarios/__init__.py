@@ -18,6 +18,7 @@ module                    cases
 `fig10`                   ``fig10_disturbance_jtc``, ``_ltc`` (ideal)
 `fig11_15`                ``fig11_step_bench``, ``fig12_sine_nocomp_bench``,
                           ``fig13_sine_invdz_bench``, ``fig15_disturbance_{jtc,ltc}_bench``
+`fig11_fault`             ``fig11_fault_jump_bench``: the bench step under an encoder fault
 `fig16`                   ``fig16_models``: compensation model curves
 `fig17_18`                ``fig17_sine_sigmoid_{paper,tuned}_bench``
 ========================  ==============================================================
@@ -44,6 +45,7 @@ from twoinertia.scenarios import (
     fig09,
     fig10,
     fig11_15,
+    fig11_fault,
     fig16,
     fig17_18,
 )
@@ -66,7 +68,7 @@ __all__ = [
     "get_case",
 ]
 
-_MODULES = (fig04_05, fig06, fig07, fig08, fig09, fig10, fig11_15, fig16, fig17_18)
+_MODULES = (fig04_05, fig06, fig07, fig08, fig09, fig10, fig11_15, fig11_fault, fig16, fig17_18)
 
 CASES: dict[str, Case] = {c.name: c for module in _MODULES for c in module.CASES}
 CLAIMS: tuple[Claim, ...] = tuple(c for module in _MODULES for c in module.CLAIMS)
