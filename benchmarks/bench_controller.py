@@ -10,7 +10,12 @@ Times (median of repeated runs after a warm-up, same process):
   `RealTimeController.step` and one plant step per sample (the baseline the
   compiled loop is compared with, measured in the same run);
 - ``realtime_step``: one `RealTimeController.step` call from Python
-  (target <= 5 us median).
+  (target <= 5 us median);
+- ``supervised_step``: the compiled controller step with its fault
+  supervisor (`twoinertia.controller.supervised_step`, what the loops run)
+  against the bare `twoinertia.controller.controller_step` (the baseline), per
+  sample on the Fig. 9 closed loop's measurements, both inlined in the same
+  compiled loop (best of repeated runs).
 """
 
 from __future__ import annotations
@@ -20,9 +25,11 @@ import json
 import statistics
 import time
 
+import numba
 import numpy as np
 
 from twoinertia import PlantParams
+from twoinertia.controller import controller_step, supervised_step
 from twoinertia.design import design_controller
 from twoinertia.engine import LoadServo, simulate, simulate_plant
 from twoinertia.realtime import RealTimeController
@@ -38,6 +45,34 @@ def _median_time(fn, runs: int) -> float:
     return statistics.median(times)
 
 
+@numba.njit(_nrt=False)
+def _bare_loop(coef, state, y, ref):
+    acc = 0.0
+    state[:] = 0.0
+    for k in range(y.shape[1]):
+        acc += controller_step(coef, state, y[2, k], y[3, k], ref[k], 0.0)
+    return acc
+
+
+@numba.njit(_nrt=False)
+def _supervised_loop(coef, state, y, ref):
+    acc = 0.0
+    state[:] = 0.0
+    for k in range(y.shape[1]):
+        acc += supervised_step(coef, state, y[:, k], ref[k], 0.0, 1.0)
+    return acc
+
+
+def _best_time(fn, runs: int) -> float:
+    fn()
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
 def run(runs: int = 20) -> dict[str, dict[str, float]]:
     params = PlantParams()
     design = design_controller(params).replace(compensation="inverse_dead_zone")
@@ -45,6 +80,11 @@ def run(runs: int = 20) -> dict[str, dict[str, float]]:
     ref = np.sin(2 * np.pi * 2.0 * t)
     servo = LoadServo()
     compiled = _median_time(lambda: simulate(params, design, ref, 2.0, servo=servo), runs)
+    tr = simulate(params, design, ref, 2.0, servo=servo)
+    y = np.vstack([tr.theta_M, tr.theta_L, tr.omega_M, tr.omega_L])
+    coef, state = np.asarray(design.coef), design.initial_state()
+    bare = _best_time(lambda: _bare_loop(coef, state, y, ref), 10 * runs) / y.shape[1]
+    sup = _best_time(lambda: _supervised_loop(coef, state, y, ref), 10 * runs) / y.shape[1]
 
     def python_loop() -> None:
         rt = RealTimeController(design)
@@ -68,6 +108,11 @@ def run(runs: int = 20) -> dict[str, dict[str, float]]:
         },
         "python_loop_same_case": {"median_s": py},
         "realtime_step": {"median_s": statistics.median(per_call), "target_s": 5e-6},
+        "supervised_step": {
+            "per_sample_s": sup,
+            "bare_per_sample_s": bare,
+            "ratio_vs_bare": sup / bare,
+        },
     }
 
 
@@ -89,6 +134,11 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"RealTimeController.step from Python: {res['realtime_step']['median_s'] * 1e6:.2f} us"
         " median (target 5 us)"
+    )
+    st = res["supervised_step"]
+    print(
+        f"controller step with its fault supervisor: {st['per_sample_s'] * 1e9:.1f} ns a sample"
+        f" vs {st['bare_per_sample_s'] * 1e9:.1f} ns bare -> {st['ratio_vs_bare']:.2f}x"
     )
     return 0
 

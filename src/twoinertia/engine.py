@@ -19,14 +19,22 @@ identification experiments run through it too.
 
 One sample ``k`` (the timing convention is the one of `twoinertia.plant`):
 
-1. ``y_k`` = what the controller measures of ``x(t_k)`` (encoders, velocity estimation);
+1. ``y_k`` = what the controller measures of ``x(t_k)`` (encoders, velocity
+   estimation; an injected `twoinertia.faults.Fault` corrupts the angles the
+   controller's encoders read);
 2. ``T_Lm,k = T_Lm[k]`` plus, with a `LoadServo`, its PID on ``theta_L_ref[k] - theta_L,k``;
 3. ``u_k`` = the controller's command from ``y_k``, its reference and ``T_Lm,k``;
 4. the applied motor torque is ``u_k`` (or, with ``delay``, ``u_{k-1}``: a
    one-sample computation delay, ``u_{-1} = 0``) plus ``T_M_add[k]`` (noise,
    excitation);
 5. row ``k`` is logged (``x(t_k)``, ``T_s(t_k)``, the applied inputs) and the
-   plant advanced over ``[t_k, t_k + dt)``.
+   plant advanced over ``[t_k, t_k + dt)``; a state beyond `THETA_LIMIT` or
+   `OMEGA_LIMIT` (or non-finite) stops the run with a `SimulationError`
+   naming the step, its time and the signals out of bounds.
+
+The Fig. 7 controller runs supervised (`twoinertia.controller.supervised_step`):
+on a sensor fault it stops the drive safely and logs ``extra['fault_code']``.
+A stop that no injected fault explains raises `SimulationError`.
 """
 
 from __future__ import annotations
