@@ -102,7 +102,21 @@ def tf2_step(coef: np.ndarray, state: np.ndarray, u: float) -> float:
 
 @kernel
 def p_step(coef: np.ndarray, state: np.ndarray, u: float) -> float:
-    """Static gain ``y = K_p u`` with ``coef = [K_p]``; ``state`` is unused (length 0)."""
+    """Static gain ``y = K_p u``.
+
+    Parameters
+    ----------
+    coef : numpy.ndarray
+        ``[K_p]``.
+    state : numpy.ndarray
+        Unused (length 0).
+    u : float
+        Input.
+
+    Returns
+    -------
+    float
+    """
     return coef[0] * u
 
 
@@ -215,7 +229,17 @@ class Layout:
         return self._slices[name]
 
     def offset(self, name: str) -> int:
-        """First index of part ``name``."""
+        """First index of a part.
+
+        Parameters
+        ----------
+        name : str
+            The part.
+
+        Returns
+        -------
+        int
+        """
         return int(self._slices[name].start)
 
     @property
@@ -224,7 +248,17 @@ class Layout:
         return tuple(self._slices)
 
     def pack(self, parts: dict[str, np.ndarray | Sequence[float]]) -> np.ndarray:
-        """Concatenate ``parts`` (one array per name, of its size) into one float64 array."""
+        """Concatenate the parts into one float64 array in storage order.
+
+        Parameters
+        ----------
+        parts : dict of str to array_like
+            One array per part name, of that part's size.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         out = np.zeros(self.size)
         for name, sl in self._slices.items():
             a = np.asarray(parts[name], dtype=np.float64).ravel()
@@ -520,18 +554,50 @@ class PGain:
         return np.zeros(0)
 
     def step(self, state: np.ndarray, u: float) -> float:
-        """Return ``K_p u``; ``state`` is unused."""
+        """Return ``K_p u``.
+
+        Parameters
+        ----------
+        state : numpy.ndarray
+            Unused (length 0).
+        u : float
+            Input.
+
+        Returns
+        -------
+        float
+        """
         _check_state(state, 0)
         return p_step(self.coef, state, float(u))
 
     def simulate(self, u: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Response to the input sequence ``u``."""
+        """Response to an input sequence.
+
+        Parameters
+        ----------
+        u : array_like
+            Input samples.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         u = np.asarray(u, dtype=np.float64)
         state = self.initial_state()
         return np.array([p_step(self.coef, state, uk) for uk in u])
 
     def to_control(self, dt: float | bool = True) -> control.TransferFunction:
-        """The gain as a discrete transfer function (period ``dt``, default unspecified)."""
+        """The gain as a discrete python-control transfer function.
+
+        Parameters
+        ----------
+        dt : float or True
+            Sampling period [s], or True for an unspecified one.
+
+        Returns
+        -------
+        control.TransferFunction
+        """
         return to_control(np.array([self.K_p, 0.0, 0.0, 0.0, 0.0]), dt)
 
 

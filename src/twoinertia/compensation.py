@@ -50,20 +50,13 @@ __all__ = [
     "COMP_SIGMOID",
     "PAPER_SIGMOID",
     "SigmoidModel",
-    "compensate_scalar",
     "compensation_code",
     "dead_zone",
-    "dead_zone_scalar",
     "inverse_dead_zone",
-    "inverse_dead_zone_scalar",
     "sigmoid",
-    "sigmoid_scalar",
     "sigmoid_x1",
-    "sigmoid_x1_scalar",
     "smoothed_inverse",
-    "smoothed_inverse_scalar",
     "tangent_intercept",
-    "tangent_intercept_scalar",
     "tune_K_sig",
 ]
 
@@ -446,11 +439,31 @@ class SigmoidModel:
         return tangent_intercept(self.K_sig, self.a)
 
     def sigmoid(self, x: ArrayLike) -> ArrayLike:
-        """``zeta(x)``, eq. (4)."""
+        """``zeta(x)``, eq. (4).
+
+        Parameters
+        ----------
+        x : float or numpy.ndarray
+            Input [rad].
+
+        Returns
+        -------
+        float or numpy.ndarray
+        """
         return sigmoid(x, self.K_sig, self.a)
 
     def smoothed_inverse(self, x: ArrayLike) -> ArrayLike:
-        """``zeta'(x)``, eq. (5)."""
+        """``zeta'(x)``, eq. (5).
+
+        Parameters
+        ----------
+        x : float or numpy.ndarray
+            Input [rad].
+
+        Returns
+        -------
+        float or numpy.ndarray
+        """
         return smoothed_inverse(x, self.K_sig, self.a)
 
 
@@ -504,7 +517,18 @@ class BacklashCompensation:
         return self._coef  # type: ignore[attr-defined,no-any-return]
 
     def apply(self, x: ArrayLike) -> ArrayLike:
-        """The compensated value of ``x`` [rad] (float or array)."""
+        """The compensated value of ``x``.
+
+        Parameters
+        ----------
+        x : float or numpy.ndarray
+            Input, the torsion-angle reference ``T_s*/K`` [rad].
+
+        Returns
+        -------
+        float or numpy.ndarray
+            Same shape as ``x``.
+        """
         if self.kind == "inverse_dead_zone":
             return inverse_dead_zone(x, self.eps)
         if self.kind == "sigmoid":

@@ -76,6 +76,11 @@ ComplexArray = NDArray[np.complex128]
 def shaft_torque(params: PlantParams) -> tuple[FloatArray, FloatArray]:
     """How the shaft torque is made and where it acts.
 
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+
     Returns
     -------
     row : ndarray, shape (4,)
@@ -124,7 +129,19 @@ def matrices(params: PlantParams, *, contact: bool = True) -> tuple[FloatArray, 
 
 
 def output_matrix(params: PlantParams, outputs: Sequence[str] = STATES) -> FloatArray:
-    """Rows ``y = C x`` for the named outputs (see `OUTPUTS`; ``T_s`` in contact)."""
+    """Rows ``y = C x`` for the named outputs (``T_s`` in contact).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+    outputs : sequence of str
+        Names from `OUTPUTS`.
+
+    Returns
+    -------
+    ndarray, shape (len(outputs), 4)
+    """
     rows = []
     for name in outputs:
         if name in STATES:
@@ -223,7 +240,24 @@ def discretize(
     inputs: Sequence[str] = ("T_M",),
     outputs: Sequence[str] = STATES,
 ) -> control.StateSpace:
-    """The ZOH plant as a discrete python-control system (period ``dt`` [s]) with named signals."""
+    """The ZOH plant as a discrete python-control system with named signals.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant (in contact).
+    dt : float
+        Sampling period [s].
+    inputs : sequence of str
+        Subset of `INPUTS` [N m].
+    outputs : sequence of str
+        Subset of `OUTPUTS`.
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete, period ``dt``.
+    """
     import control
 
     Ad, Bd = zoh_matrices(params, dt)
@@ -308,6 +342,15 @@ def resonances(params: PlantParams) -> dict[str, float]:
     (the load side oscillating against a locked motor). ``*_undamped_Hz`` are
     the closed forms ``sqrt(K (1/J_M + 1/J_L))`` and ``sqrt(K/J_L)`` over 2 pi.
     NaN where the pair is overdamped (real roots).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant (in contact).
+
+    Returns
+    -------
+    dict of str to float
     """
     import scipy.linalg
 
@@ -338,7 +381,17 @@ def resonances(params: PlantParams) -> dict[str, float]:
 
 
 def summary(params: PlantParams) -> dict[str, object]:
-    """Parameters, resonances and the linear plant's poles, JSON-ready (``twoinertia analyze``)."""
+    """Parameters, resonances and the linear plant's poles, JSON-ready (``twoinertia analyze``).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+
+    Returns
+    -------
+    dict
+    """
     A, _ = matrices(params)
     poles = np.linalg.eigvals(A)
     poles = poles[np.argsort(-np.abs(poles), kind="stable")]

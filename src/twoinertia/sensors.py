@@ -62,7 +62,19 @@ _N_STATE = 7
 
 @kernel
 def quantize(theta: float, q: float) -> float:
-    """Nearest multiple of the resolution ``q`` [rad]; ``q == 0`` means no quantization."""
+    """The encoder reading of an angle: the nearest multiple of the resolution.
+
+    Parameters
+    ----------
+    theta : float
+        Angle [rad].
+    q : float
+        Resolution [rad per count]; 0 means no quantization.
+
+    Returns
+    -------
+    float
+    """
     if q == 0.0:
         return theta
     return q * np.round(theta / q)
@@ -75,9 +87,19 @@ def _quantize_loop(theta: np.ndarray, q: float, out: np.ndarray) -> None:
 
 
 def quantize_angles(theta: Any, bits: int | None) -> np.ndarray:
-    """Encoder readings of the angles ``theta`` [rad] for ``bits`` bits per revolution.
+    """Encoder readings of angles (`quantize` on every sample).
 
-    ``bits=None`` returns a copy of the exact angles. Runs `quantize` on every sample.
+    Parameters
+    ----------
+    theta : array_like
+        Angles [rad].
+    bits : int or None
+        Encoder resolution [bits per revolution]; None returns a copy of the exact angles.
+
+    Returns
+    -------
+    numpy.ndarray
+        Same shape as ``theta``.
     """
     arr = np.ascontiguousarray(np.asarray(theta, dtype=np.float64)).ravel()
     out = np.empty_like(arr)
@@ -111,7 +133,17 @@ class VelocityEstimator:
         )
 
     def angle_coefficients(self, dt: float) -> np.ndarray:
-        """``[b0, b1, b2, a1, a2]`` of ``H(z)``, angle -> velocity, at ``dt`` [s] (0 when ideal)."""
+        """``[b0, b1, b2, a1, a2]`` of ``H(z)``, angle -> velocity (zeros when ideal).
+
+        Parameters
+        ----------
+        dt : float
+            Sampling period [s].
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         dt = check_positive("dt", dt, "s")
         if self.method == "pseudo":
             if not self.cutoff_Hz < 0.5 / dt:
@@ -129,12 +161,31 @@ class VelocityEstimator:
 
         ``H`` is a differentiator (``b0 + b1 + b2 = 0``), so
         ``b0 + b1 z^-1 + b2 z^-2 = (1 - z^-1)(b0 - b2 z^-1)``.
+
+        Parameters
+        ----------
+        dt : float
+            Sampling period [s].
+
+        Returns
+        -------
+        numpy.ndarray
         """
         h = self.angle_coefficients(dt)
         return np.array([h[0], -h[2], 0.0, h[3], h[4]])
 
     def to_control(self, dt: float) -> control.TransferFunction:
-        """The estimator ``theta -> omega_hat`` as a discrete transfer function (not 'ideal')."""
+        """The estimator ``theta -> omega_hat`` as a discrete transfer function (not 'ideal').
+
+        Parameters
+        ----------
+        dt : float
+            Sampling period [s].
+
+        Returns
+        -------
+        control.TransferFunction
+        """
         if self.method == "ideal":
             raise ParameterError("the ideal velocity 'estimator' has no transfer function")
         return to_control(self.angle_coefficients(dt), dt)
@@ -181,7 +232,17 @@ class SensorConfig:
         return self.encoder_bits is None and self.velocity == "ideal"
 
     def coefficients(self, dt: float) -> np.ndarray:
-        """Coefficient array of the compiled `sense` kernel for period ``dt`` [s] (read-only)."""
+        """Coefficient array of the compiled `sense` kernel (read-only).
+
+        Parameters
+        ----------
+        dt : float
+            Sampling period [s].
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         return _coefficients(self, float(dt))
 
     @staticmethod
@@ -200,10 +261,21 @@ def _coefficients(config: SensorConfig, dt: float) -> np.ndarray:
 
 @kernel_inline
 def sense(coef: np.ndarray, state: np.ndarray, xs: np.ndarray, y: np.ndarray) -> None:
-    """Measure the plant state ``xs`` into ``y = [theta_M, theta_L, omega_M, omega_L]``.
+    """Measure the plant state into ``y = [theta_M, theta_L, omega_M, omega_L]``.
 
     On the first call the velocity estimators start at rest on the first
     angle sample (velocity 0 if estimated, true velocity if ideal).
+
+    Parameters
+    ----------
+    coef : numpy.ndarray
+        `SensorConfig.coefficients`.
+    state : numpy.ndarray
+        From `SensorConfig.initial_state`, updated in place.
+    xs : numpy.ndarray
+        Plant state (`twoinertia.plant.initial_state` layout).
+    y : numpy.ndarray
+        Length 4, written.
     """
     q = coef[0]
     th_M = quantize(xs[0], q)

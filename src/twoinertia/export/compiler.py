@@ -143,7 +143,24 @@ def compile_executable(
     include_dirs: Sequence[str | os.PathLike[str]] = (),
     extra_flags: Sequence[str] = (),
 ) -> Path:
-    """Compile C sources into the program ``out`` (strict C99, exact FP); see `compile_shared`."""
+    """Compile C sources into the program ``out`` (strict C99, exact FP); see `compile_shared`.
+
+    Parameters
+    ----------
+    sources : sequence of path
+        C source files.
+    out : path
+        The executable to write.
+    include_dirs : sequence of path
+        Extra ``-I`` directories.
+    extra_flags : sequence of str
+        Extra compiler flags.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``.
+    """
     return _build(sources, out, include_dirs, list(extra_flags))
 
 

@@ -94,7 +94,17 @@ def c_array(values: Any, labels: Sequence[str] | None = None, indent: int = 1) -
 
 
 def template_text(name: str) -> str:
-    """The text of the template ``name`` shipped in ``twoinertia/export/templates``."""
+    """The text of a template shipped in ``twoinertia/export/templates``.
+
+    Parameters
+    ----------
+    name : str
+        File name of the template.
+
+    Returns
+    -------
+    str
+    """
     return resources.files("twoinertia.export").joinpath("templates", name).read_text("utf-8")
 
 
