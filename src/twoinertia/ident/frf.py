@@ -17,6 +17,7 @@ import scipy.signal
 from numpy.typing import NDArray
 
 from twoinertia.errors import LogError
+from twoinertia.ident._stats import grid_step
 from twoinertia.ident.logs import Log, require_duration
 
 __all__ = ["FRF", "estimate_frf"]
@@ -152,17 +153,6 @@ def _welch_frf(log: Log, nperseg: int | None, window: str) -> FRF:
     return FRF(f=f[keep], dt=log.dt, n_averages=n_avg, method="welch", **out)
 
 
-def _grid_step(y: NDArray[np.float64]) -> float:
-    """Quantization step of ``y`` [its unit] if its values lie on a uniform grid, else 0."""
-    d = np.abs(np.diff(y.ravel()))
-    d = d[d > 0]
-    if d.size == 0:
-        return 0.0
-    q = float(np.min(d))
-    k = (y - y.flat[0]) / q
-    return q if np.allclose(k, np.round(k), rtol=0.0, atol=1e-3) else 0.0
-
-
 def _periodic_frf(log: Log, period: int, skip_periods: int) -> FRF:
     n, P = log.n, int(period)
     if P < 4:
@@ -198,7 +188,7 @@ def _periodic_frf(log: Log, period: int, skip_periods: int) -> FRF:
         # Without dither the quantization error repeats with the excitation and
         # the scatter over periods misses it: add the white-noise model of the
         # encoder step q, q^2/12 per sample, when the angles lie on a grid.
-        q = _grid_step(y[seg])
+        q = grid_step(y[seg])
         var = np.sum(np.abs(resid) ** 2, axis=0) / (n_per - 1) + P * q**2 / 12.0
         with np.errstate(divide="ignore", invalid="ignore"):
             rel = np.sqrt(var / n_per) / np.abs(Ubar[bins]) / np.abs(H)
