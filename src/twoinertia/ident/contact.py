@@ -289,6 +289,8 @@ def _first_pass(phi: NDArray[np.float64], log: Log) -> float:
 class _Plateaus:
     cutoff_Hz: float
     phi_s: NDArray[np.float64]
+    T_hat: NDArray[np.float64]
+    thr: float
     lo: float
     hi: float
     phases: list[tuple[int, int, int]]
@@ -296,11 +298,23 @@ class _Plateaus:
     tol: float
 
 
-def _plateaus(phi: NDArray[np.float64], cutoff_Hz: float, log: Log) -> _Plateaus:
+def _plateaus(
+    phi: NDArray[np.float64], T_s: NDArray[np.float64], cutoff_Hz: float, log: Log
+) -> _Plateaus:
     """Contact phases and their settled windows at one smoothing cutoff (module docstring)."""
     phi_s = smooth(phi, cutoff_Hz, log.dt)
     lo, hi, phases = _phases(phi_s, log.source)
     gap = hi - lo
+    T_hat = smooth(T_s, cutoff_Hz, log.dt)
+    # Torque noise where phi_s is deep in the gap (T_s = 0 there); the gear has
+    # let go where T_s_hat last exceeds TORQUE_SIGMAS of it in a phase.
+    deep = (phi_s > lo + 0.25 * gap) & (phi_s < hi - 0.25 * gap)
+    sigma_T = robust_std(T_hat[deep]) if np.count_nonzero(deep) >= 4 else robust_std(np.diff(T_hat))
+    thr = TORQUE_SIGMAS * sigma_T
+    ends = []
+    for i0, i1, side in phases:
+        pushing = np.flatnonzero(side * T_hat[i0 : i1 + 1] > thr)
+        ends.append(i0 + int(pushing[-1]) if pushing.size else i1)
     tau = 1.0 / (2.0 * math.pi * cutoff_Hz)
     margin = (
         int(math.ceil(MARGIN_START_TAUS * tau / log.dt)),
@@ -315,7 +329,7 @@ def _plateaus(phi: NDArray[np.float64], cutoff_Hz: float, log: Log) -> _Plateaus
             level = hi if side > 0 else lo
             win = None
             for _ in range(ITERATIONS):
-                win = _window(phi_s, i0, i1, level, tol, margin, shortest)
+                win = _window(phi_s, i0, ends[p], level, tol, margin, shortest)
                 if win is None:
                     break
                 level = float(np.mean(phi_s[win[0] : win[1] + 1]))
@@ -334,7 +348,7 @@ def _plateaus(phi: NDArray[np.float64], cutoff_Hz: float, log: Log) -> _Plateaus
             f" of the gap ({len(phases)} contact phase(s), smoothing cutoff {cutoff_Hz:.3g} Hz);"
             " slow the reversals so that each contact settles after its impact"
         )
-    return _Plateaus(cutoff_Hz, phi_s, lo, hi, phases, found, tol)
+    return _Plateaus(cutoff_Hz, phi_s, T_hat, thr, lo, hi, phases, found, tol)
 
 
 def contact_estimate(
@@ -380,12 +394,12 @@ def contact_estimate(
     T_s = torque_balance(log, model)
     phi = backlash_angle(log, model, T_s)
     if cutoff_Hz is not None:
-        pl = _plateaus(phi, cutoff_Hz, log)
+        pl = _plateaus(phi, T_s, cutoff_Hz, log)
     else:
         f, f_max = _first_pass(phi, log), MAX_CUTOFF_NYQUIST * 0.5 / log.dt
         while True:
             try:
-                pl = _plateaus(phi, f, log)
+                pl = _plateaus(phi, T_s, f, log)
                 break
             except LogError:
                 if 2.0 * f > f_max:
@@ -407,6 +421,16 @@ def contact_estimate(
     count = max(grid_step(log.theta_M), grid_step(log.theta_L))
     n_side = {s: np.count_nonzero(sides == s) for s in (1, -1)}
     se2 = 0.25 * (var[1][0] + var[-1][0] + count**2 / 12.0 * (1.0 / n_side[1] + 1.0 / n_side[-1]))
+    # Settling: a window that still holds impact bounces or the start of the
+    # departure has halves with different means; their mean difference, taken
+    # as a standard error, stands for the bias the band may have let through.
+    halves = np.array(
+        [
+            float(np.mean(phi[(b + e) // 2 + 1 : e + 1]) - np.mean(phi[b : (b + e) // 2 + 1]))
+            for b, e in windows
+        ]
+    )
+    se2 += 0.25 * float(np.mean(halves**2)) * (1.0 / n_side[1] + 1.0 / n_side[-1])
     dof = _welch_dof(var[1], var[-1])
     h_stat = t_quantile(dof) * math.sqrt(se2) if math.isfinite(se2) else math.nan
     # Model: exact sensitivities of the plateau means (phi is linear in J_M, D_M, 1/K, c).
@@ -423,12 +447,8 @@ def contact_estimate(
     h_model = t_quantile(math.inf) * math.sqrt(var_model)
     half = math.hypot(h_stat, h_model) if math.isfinite(h_stat) else math.nan
 
-    # Traversal instants from the smoothed torque; its noise where phi_s is deep in the gap.
-    T_hat = smooth(T_s, pl.cutoff_Hz, log.dt)
-    gap = pl.hi - pl.lo
-    deep = (pl.phi_s > pl.lo + 0.25 * gap) & (pl.phi_s < pl.hi - 0.25 * gap)
-    sigma_T = robust_std(T_hat[deep]) if np.count_nonzero(deep) >= 4 else robust_std(np.diff(T_hat))
-    thr = TORQUE_SIGMAS * sigma_T
+    # Traversal instants from the smoothed torque.
+    T_hat, thr = pl.T_hat, pl.thr
     t = log.t[1:-1]
     traversals = []
     for (p, (_, e)), (p_next, (b_next, _)), lv, lv_next in zip(
@@ -458,7 +478,7 @@ def contact_estimate(
             "sides": sides.tolist(),
             "ci_statistical": h_stat,
             "ci_model": h_model,
-            "sigma_T_s_hat": sigma_T,
+            "sigma_T_s_hat": thr / TORQUE_SIGMAS,
             "tol": pl.tol,
             "cutoff_Hz": pl.cutoff_Hz,
         },
