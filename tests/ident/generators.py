@@ -276,6 +276,9 @@ class FrfSpec:
         Periods recorded (the first is transient).
     bits : int
         Encoder resolution [bit/rev].
+    excitation : {"multisine", "random"}
+        Periodic multisine (random phases, flat lines up to ``f_max``) or
+        white Gaussian noise of RMS ``amplitude`` (not periodic).
     dt : float
         Sampling period [s].
     seed : int
@@ -295,6 +298,7 @@ class FrfSpec:
     f_max: float = 400.0
     n_periods: int = 8
     bits: int = 20
+    excitation: str = "multisine"
     dt: float = 5e-4
     seed: int = 0
 
@@ -338,7 +342,12 @@ def frf_log(spec: FrfSpec) -> dict[str, np.ndarray]:
     one = np.cos(2.0 * math.pi * np.outer(tp, lines) / spec.period + phases).sum(axis=1)
     one *= spec.amplitude / one.std()
     n = P * spec.n_periods
-    r = np.tile(one, spec.n_periods)
+    if spec.excitation == "multisine":
+        r = np.tile(one, spec.n_periods)
+    elif spec.excitation == "random":
+        r = spec.amplitude * rng.standard_normal(n)
+    else:
+        raise ValueError(f"excitation must be 'multisine' or 'random', got {spec.excitation!r}")
     Ad, Bd = _zoh_plant(spec)
     q = 2.0 * math.pi / 2.0**spec.bits
     w_c = 2.0 * math.pi * spec.loop_Hz

@@ -69,7 +69,7 @@ ISSUE_CELLS = {
     "issue: impact ringing": replace(BASE, speed=2.0, accel=33.0),
     # +13 %: heavier, stiffer bench, Coulomb friction on the load, sine reference.
     "issue: Coulomb load, sine": replace(
-        BASE, J_M=2e-3, ratio=2.5, K=300.0, speed=1.0, accel=17.0, reference="sine", F_c=0.05
+        BASE, J_M=2e-3, ratio=2.5, K=300.0, speed=1.0, accel=26.0, reference="sine", F_c=0.05
     ),
 }
 

@@ -325,7 +325,7 @@ def _plateaus(
     found: list[tuple[int, tuple[int, int]]] = []
     for _ in range(ITERATIONS):
         found = []
-        for p, (i0, i1, side) in enumerate(phases):
+        for p, (i0, _, side) in enumerate(phases):
             level = hi if side > 0 else lo
             win = None
             for _ in range(ITERATIONS):

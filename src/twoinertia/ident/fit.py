@@ -21,6 +21,8 @@ from numpy.typing import NDArray
 
 from twoinertia import model
 from twoinertia.errors import LogError
+from twoinertia.ident._stats import t_quantile
+from twoinertia.ident.estimates import num
 from twoinertia.ident.frf import FRF
 from twoinertia.params import PlantParams
 
@@ -108,6 +110,16 @@ class FitResult:
         Sampling period the zero-order-hold model used [s], None if continuous.
     notes : list of str
         What the data cannot determine, and poorly determined parameters.
+    modal : dict of str to float
+        ``f_resonance_Hz``, ``zeta_resonance``, ``f_antiresonance_Hz``,
+        ``zeta_antiresonance`` of the fitted model (damped, from the poles and
+        zeros: `twoinertia.model.resonances`) [Hz, -].
+    modal_std : dict of str to float
+        Their standard errors (delta method).
+    poorly_determined : list of str
+        Parameters whose relative standard error exceeds `POOR_REL_STD`.
+    eiv : bool
+        True if the errors-in-variables fit of the averaged spectra was used.
     """
 
     J_M: float
@@ -124,6 +136,19 @@ class FitResult:
     n_points: int
     dt: float | None
     notes: list[str] = field(default_factory=list)
+    modal: dict[str, float] = field(default_factory=dict)
+    modal_std: dict[str, float] = field(default_factory=dict)
+    poorly_determined: list[str] = field(default_factory=list)
+    eiv: bool = False
+
+    def ci(self, name: str) -> tuple[float, float]:
+        """95 % confidence interval of a parameter or modal quantity (normal, from its std)."""
+        z = t_quantile(math.inf)
+        if name in self.modal:
+            v, sd = self.modal[name], self.modal_std[name]
+        else:
+            v, sd = float(getattr(self, name)), self.std[name]
+        return v - z * sd, v + z * sd
 
     def to_params(self, eps: float = PlantParams.eps, c_contact: float = 0.0) -> PlantParams:
         """`PlantParams` with the fitted values and the given backlash half-width ``eps`` [rad]."""
@@ -160,6 +185,12 @@ class FitResult:
             n_points=self.n_points,
             notes=list(self.notes),
         )
+        for k, v in self.modal.items():
+            out[k] = num(v)
+            out[f"std_{k}"] = num(self.modal_std[k])
+        out["ci"] = {k: [num(x) for x in self.ci(k)] for k in (*self.modal, *self.std)}
+        out["poorly_determined"] = list(self.poorly_determined)
+        out["eiv"] = self.eiv
         return out
 
 
@@ -225,6 +256,34 @@ def _initial_guesses(f, H_M, H_L, dt, notes) -> list[NDArray[np.float64]]:
     return guesses
 
 
+MODAL = ("f_resonance_Hz", "zeta_resonance", "f_antiresonance_Hz", "zeta_antiresonance")
+
+
+def _modal_values(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    J_M, J_L, K, D_M, D_L = np.exp(q)
+    r = model.resonances(PlantParams(J_M=J_M, J_L=J_L, K=K, D_M=D_M, D_L=D_L, eps=0.0))
+    return np.array([r[k] for k in MODAL])
+
+
+def _modal(
+    q: NDArray[np.float64], cov: NDArray[np.float64]
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Modal quantities at log-parameters ``q`` and their std from the covariance of ``q``."""
+    g0 = _modal_values(q)
+    jac = np.empty((g0.size, q.size))
+    for j in range(q.size):
+        h = 1e-6
+        dq = np.zeros(q.size)
+        dq[j] = h
+        jac[:, j] = (_modal_values(q + dq) - _modal_values(q - dq)) / (2.0 * h)
+    var = np.einsum("ij,jk,ik->i", jac, cov, jac)
+    std = np.sqrt(np.clip(var, 0.0, None))
+    return (
+        {k: float(v) for k, v in zip(MODAL, g0, strict=True)},
+        {k: float(v) for k, v in zip(MODAL, std, strict=True)},
+    )
+
+
 def fit_two_inertia(
     frf: FRF,
     *,
@@ -232,6 +291,7 @@ def fit_two_inertia(
     delay: bool = False,
     initial: PlantParams | Mapping[str, float] | None = None,
     zoh: bool = True,
+    eiv: bool = True,
 ) -> FitResult:
     """Fit J_M, J_L, K, D_M, D_L (and a delay) jointly to H_M and H_L.
 
@@ -250,6 +310,10 @@ def fit_two_inertia(
         Model the sampled system with the torque held over ``frf.dt`` (exact
         zero-order-hold equivalent). The hold delays by half a sample; with
         ``zoh=False`` that shows up in ``T_d`` or biases the damping.
+    eiv : bool
+        For a periodic FRF (with `FRF.spectra`): fit the averaged spectra with
+        the errors-in-variables weights (see Notes). False: fit the ratio H
+        like a Welch FRF.
 
     Returns
     -------
@@ -266,7 +330,19 @@ def fit_two_inertia(
     log-parameters. Residuals are the real and imaginary parts of the relative
     complex error ``(H_fit - H) / |H|`` of both responses, weighted by
     ``1 / sqrt(rel_std^2 + REL_FLOOR^2)``, so low and high frequencies count
-    alike and poorly coherent points (the antiresonance dip) little.
+    alike and poorly coherent points (the antiresonance dip) little. For a
+    periodic FRF (``eiv=True``) they are instead ``(Ybar - G Ubar) / sigma`` with
+    ``sigma^2 = var_Y + |G|^2 var_U - 2 Re(conj(G) cov_UY) + (REL_FLOOR |G Ubar|)^2``
+    (sample maximum likelihood, Pintelon and Schoukens): the weights follow the
+    model, not the noisy measured H, and noise on ``tau_M`` does not pull the
+    fit (the ratio H weighted by its own magnitude does: low-SNR bins near the
+    resonance bias the damping).
+
+    Modal quantities: ``modal`` holds the damped resonance and antiresonance
+    and their damping ratios of the fitted model (`twoinertia.model.resonances`),
+    ``modal_std`` their standard errors by the delta method on the
+    parameters' covariance. These are what the FRF determines directly; the
+    viscous D's are derived from them and flagged when poorly determined.
 
     Initialisation: resonance ``w_r`` at the peak of ``|H_L| w^2``,
     antiresonance ``w_a`` at the dip of ``|H_M| w^2`` below it, the total
@@ -291,15 +367,31 @@ def fit_two_inertia(
     rel = np.concatenate([frf.rel_std_M[sel], frf.rel_std_L[sel]])
     wgt = 1.0 / np.sqrt(rel**2 + REL_FLOOR**2) / np.abs(H)
     dt = frf.dt if zoh else None
+    spectra = frf.spectra if eiv else None
+    if spectra is not None:
+        U = np.concatenate([spectra.U[sel], spectra.U[sel]])
+        Y = np.concatenate([spectra.Y[0, sel], spectra.Y[1, sel]])
+        var_U = np.concatenate([spectra.var_U[sel], spectra.var_U[sel]])
+        var_Y = np.concatenate([spectra.var_Y[0, sel], spectra.var_Y[1, sel]])
+        cov_UY = np.concatenate([spectra.cov_UY[0, sel], spectra.cov_UY[1, sel]])
 
-    def model(q: NDArray[np.float64]) -> NDArray[np.complex128]:
+    def response(q: NDArray[np.float64]) -> NDArray[np.complex128]:
         # q = log(J_M, J_L, K, D_M, D_L[, T_d]): the delay is fitted iff q has six entries.
         p = np.exp(q)
         hm, hl = two_inertia_response(f, *p[:5], T_d=p[5] if q.size == 6 else 0.0, dt=dt)
         return np.concatenate([hm, hl])
 
     def resid(q: NDArray[np.float64]) -> NDArray[np.float64]:
-        e = (model(q) - H) * wgt
+        G = response(q)
+        if spectra is None:
+            e = (G - H) * wgt
+        else:
+            # Errors in variables (sample maximum likelihood): the residual of the
+            # averaged spectra Ybar - G Ubar over its standard deviation, in which
+            # the input noise enters through |G|^2 var_U; plus the model-error floor.
+            var = var_Y + np.abs(G) ** 2 * var_U - 2.0 * np.real(np.conj(G) * cov_UY)
+            var = np.clip(var, 0.0, None) + (REL_FLOOR * np.abs(G * U)) ** 2
+            e = (Y - G * U) / np.sqrt(var)
         return np.concatenate([e.real, e.imag])
 
     def solve(q0: NDArray[np.float64]):
@@ -350,7 +442,8 @@ def fit_two_inertia(
     cov = s2 * np.linalg.pinv(res.jac.T @ res.jac)
     rel_std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     std = {k: float(v * r) for k, v, r in zip(names, p, rel_std, strict=True)}
-    e = (model(res.x) - H) / np.abs(H)
+    modal, modal_std = _modal(res.x[:5], cov[:5, :5])
+    e = (response(res.x) - H) / np.abs(H)
     w2 = (wgt * np.abs(H)) ** 2
     rel_residual = float(np.sqrt(np.sum(w2 * np.abs(e) ** 2) / np.sum(w2)))
     J_M, J_L, K, D_M, D_L = (float(v) for v in p[:5])
@@ -361,6 +454,7 @@ def fit_two_inertia(
                 f"{name}: viscous corner ({name}/{'J_' + name[-1]})/(2 pi) = {corner:.3g} Hz lies"
                 f" below the band ({f_lo:.3g} Hz); {name} is set only by the modal damping"
             )
+    poor = [k for k, r in zip(names, rel_std, strict=True) if r > POOR_REL_STD]
     for k, r in zip(names, rel_std, strict=True):
         if r > POOR_REL_STD:
             notes.append(f"{k} is poorly determined: relative standard error {100 * r:.0f} %")
@@ -386,4 +480,8 @@ def fit_two_inertia(
         n_points=int(f.size),
         dt=dt,
         notes=notes,
+        modal=modal,
+        modal_std=modal_std,
+        poorly_determined=poor,
+        eiv=spectra is not None,
     )

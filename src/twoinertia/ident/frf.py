@@ -31,6 +31,30 @@ EXCITED_REL = 1e-2
 
 
 @dataclass(frozen=True, eq=False)
+class PeriodicSpectra:
+    """Period-averaged spectra at the excited bins, with the noise of the averages.
+
+    Attributes
+    ----------
+    U : ndarray of complex
+        Mean DFT of ``tau_M`` over the periods [N m].
+    Y : ndarray of complex, shape (3, n)
+        Mean DFTs of ``theta_M``, ``theta_L``, ``theta_M - theta_L`` [rad].
+    var_U, var_Y : ndarray
+        Variances of those means (scatter over periods / number of periods;
+        ``var_Y`` includes the encoder quantization) [N^2 m^2], [rad^2].
+    cov_UY : ndarray of complex, shape (3, n)
+        Covariances ``E[conj(dU) dY]`` of the means [N m rad].
+    """
+
+    U: NDArray[np.complex128]
+    Y: NDArray[np.complex128]
+    var_U: NDArray[np.float64]
+    var_Y: NDArray[np.float64]
+    cov_UY: NDArray[np.complex128]
+
+
+@dataclass(frozen=True, eq=False)
 class FRF:
     """Measured frequency responses from the motor torque.
 
@@ -51,7 +75,12 @@ class FRF:
     n_averages : int
         Number of averaged segments or periods.
     method : str
-        ``"welch"`` (H1 with coherence) or ``"periodic"``.
+        ``"welch"`` (H1 with coherence), ``"welch-r"`` (joint input-output
+        ``S_ry / S_ru`` with the log's excitation or reference column ``r``)
+        or ``"periodic"``.
+    spectra : PeriodicSpectra or None
+        For ``"periodic"``: the averaged spectra and their noise, which the
+        errors-in-variables fit (`twoinertia.ident.fit`) uses.
     """
 
     f: NDArray[np.float64]
@@ -67,6 +96,7 @@ class FRF:
     dt: float
     n_averages: int
     method: str
+    spectra: PeriodicSpectra | None = None
 
     def good_band(self, threshold: float = 0.9) -> tuple[float, float]:
         """Frequency band where H_M and H_L are both well measured.
@@ -112,7 +142,7 @@ class FRF:
         return out
 
 
-def _welch_frf(log: Log, nperseg: int | None, window: str) -> FRF:
+def _welch_frf(log: Log, nperseg: int | None, window: str, use_r: bool) -> FRF:
     n, fs = log.n, 1.0 / log.dt
     if nperseg is None:
         nperseg = max(64, 2 ** int(math.floor(math.log2(max(n / 8.0, 1.0)))))
@@ -133,6 +163,15 @@ def _welch_frf(log: Log, nperseg: int | None, window: str) -> FRF:
     f, Puu = scipy.signal.welch(u, **kw)
     keep = f > 0
     out: dict[str, Any] = {}
+    if use_r:
+        if log.r is None:
+            raise LogError(f"{log.source}: no excitation/reference column r for the joint estimate")
+        # Joint input-output: with the external r the noise on tau_M and the
+        # feedback of the loop drop out of S_ry / S_ru (both are uncorrelated with r).
+        _, Prr = scipy.signal.welch(log.r, **kw)
+        _, Pru = scipy.signal.csd(log.r, u, **kw)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            coh_ru = np.clip(np.abs(Pru) ** 2 / (Prr * Puu), 0.0, 1.0)
     # Estimate from the differenced angles, then divide the difference operator
     # out exactly: an LTI filter on the output leaves H and the coherence as
     # they are, but the flatter spectrum leaks far less from the rigid-body
@@ -140,17 +179,29 @@ def _welch_frf(log: Log, nperseg: int | None, window: str) -> FRF:
     diff = 1.0 - np.exp(-2j * np.pi * f * log.dt)
     for k, y in (("M", log.theta_M), ("L", log.theta_L), ("tors", log.dtheta)):
         yd = np.diff(y, prepend=y[0])
-        _, Puy = scipy.signal.csd(u, yd, **kw)
         _, Pyy = scipy.signal.welch(yd, **kw)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            H = Puy / Puu / diff
-            coh = np.clip(np.abs(Puy) ** 2 / (Puu * Pyy), 0.0, 1.0)
-            coh = np.where(np.isfinite(coh), coh, 0.0)
-            rel = np.sqrt((1.0 - coh) / (2.0 * n_avg * coh))
+        if use_r:
+            _, Pry = scipy.signal.csd(log.r, yd, **kw)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                H = Pry / Pru / diff
+                coh_ry = np.clip(np.abs(Pry) ** 2 / (Prr * Pyy), 0.0, 1.0)
+                # Random error of a ratio of two cross-spectra with r (Bendat and
+                # Piersol), reported as the equivalent coherence 1 / (1 + 2 n rel^2).
+                rel = np.sqrt(((1.0 - coh_ry) / coh_ry + (1.0 - coh_ru) / coh_ru) / (2.0 * n_avg))
+                coh = 1.0 / (1.0 + 2.0 * n_avg * rel**2)
+                coh = np.where(np.isfinite(coh), coh, 0.0)
+        else:
+            _, Puy = scipy.signal.csd(u, yd, **kw)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                H = Puy / Puu / diff
+                coh = np.clip(np.abs(Puy) ** 2 / (Puu * Pyy), 0.0, 1.0)
+                coh = np.where(np.isfinite(coh), coh, 0.0)
+                rel = np.sqrt((1.0 - coh) / (2.0 * n_avg * coh))
         out[f"H_{k}"] = H[keep]
         out[f"coh_{k}"] = coh[keep]
         out[f"rel_std_{k}"] = np.where(np.isfinite(rel), rel, np.inf)[keep]
-    return FRF(f=f[keep], dt=log.dt, n_averages=n_avg, method="welch", **out)
+    method = "welch-r" if use_r else "welch"
+    return FRF(f=f[keep], dt=log.dt, n_averages=n_avg, method=method, **out)
 
 
 def _periodic_frf(log: Log, period: int, skip_periods: int) -> FRF:
@@ -173,7 +224,11 @@ def _periodic_frf(log: Log, period: int, skip_periods: int) -> FRF:
     bins = np.flatnonzero(mag > EXCITED_REL * np.max(mag[1:]))
     bins = bins[bins > 0]
     f = bins / (P * log.dt)
+    U, Ubar = U[:, bins], Ubar[bins]
+    dU = U - Ubar
+    var_U = np.sum(np.abs(dU) ** 2, axis=0) / (n_per - 1) / n_per
     out: dict[str, Any] = {}
+    Ys, var_Y, cov_UY = [], [], []
     for k, y in (("M", log.theta_M), ("L", log.theta_L), ("tors", log.dtheta)):
         # Steady state is periodic plus the rigid-body drift. A line fitted to
         # the samples would itself contain a sawtooth of the periodic part;
@@ -183,20 +238,31 @@ def _periodic_frf(log: Log, period: int, skip_periods: int) -> FRF:
         slope = np.polyfit(np.arange(n_per) * P, means, 1)[0] if n_per > 1 else 0.0
         yp = yp - slope * np.arange(n_per * P).reshape(n_per, P)
         Y = np.fft.rfft(yp, axis=1)[:, bins]
-        H = Y.mean(axis=0) / Ubar[bins]
-        resid = Y - H * U[:, bins]
-        # Without dither the quantization error repeats with the excitation and
-        # the scatter over periods misses it: add the white-noise model of the
-        # encoder step q, q^2/12 per sample, when the angles lie on a grid.
+        Ybar = Y.mean(axis=0)
+        dY = Y - Ybar
+        # Variances of the period means. Without dither the quantization error
+        # repeats with the excitation and the scatter over periods misses it:
+        # add the white-noise model of the encoder step q, q^2/12 per sample,
+        # when the angles lie on a grid.
         q = grid_step(y[seg])
-        var = np.sum(np.abs(resid) ** 2, axis=0) / (n_per - 1) + P * q**2 / 12.0
+        vY = (np.sum(np.abs(dY) ** 2, axis=0) / (n_per - 1) + P * q**2 / 12.0) / n_per
+        cUY = np.sum(np.conj(dU) * dY, axis=0) / (n_per - 1) / n_per
+        H = Ybar / Ubar
+        # Errors in variables: the noise on tau_M enters through |H|^2 var_U.
+        var_H = (vY + np.abs(H) ** 2 * var_U - 2.0 * np.real(np.conj(H) * cUY)) / mag[bins] ** 2
         with np.errstate(divide="ignore", invalid="ignore"):
-            rel = np.sqrt(var / n_per) / np.abs(Ubar[bins]) / np.abs(H)
+            rel = np.sqrt(np.clip(var_H, 0.0, None)) / np.abs(H)
         rel = np.where(np.isfinite(rel), rel, np.inf)
         out[f"H_{k}"] = H
         out[f"rel_std_{k}"] = rel
         out[f"coh_{k}"] = 1.0 / (1.0 + 2.0 * n_per * rel**2)
-    return FRF(f=f, dt=log.dt, n_averages=n_per, method="periodic", **out)
+        Ys.append(Ybar)
+        var_Y.append(vY)
+        cov_UY.append(cUY)
+    spectra = PeriodicSpectra(
+        U=Ubar, Y=np.array(Ys), var_U=var_U, var_Y=np.array(var_Y), cov_UY=np.array(cov_UY)
+    )
+    return FRF(f=f, dt=log.dt, n_averages=n_per, method="periodic", spectra=spectra, **out)
 
 
 def estimate_frf(
@@ -206,6 +272,7 @@ def estimate_frf(
     period: int | None = None,
     window: str = "hann",
     skip_periods: int = 1,
+    use_r: bool | None = None,
 ) -> FRF:
     """Estimate the FRFs from ``tau_M`` to ``theta_M``, ``theta_L`` and ``theta_M - theta_L``.
 
@@ -224,6 +291,12 @@ def estimate_frf(
         Welch window (`scipy.signal.get_window` name).
     skip_periods : int
         Periodic mode: leading periods dropped as transient.
+    use_r : bool, optional
+        Welch mode: the joint input-output estimate ``S_ry / S_ru`` with the
+        log's excitation/reference column ``r`` (closed-loop logs; unbiased by
+        noise on ``tau_M``). Default: whenever the log has ``r``. Periodic
+        averaging needs no ``r``: the averaged spectra are free of the
+        non-periodic noise and the fit weighs the input noise that is left.
 
     Returns
     -------
@@ -241,10 +314,14 @@ def estimate_frf(
     detrend per segment, 50 % overlap, computed for the differenced angle
     ``y[k] - y[k-1]`` and divided by ``1 - exp(-j w dt)`` (less leakage of the
     rigid-body drift); relative random error
-    ``sqrt((1 - coh) / (2 n coh))`` (Bendat and Piersol). Periodic: H is the
-    ratio of the period-averaged spectra, its noise the scatter of the
-    per-period residuals ``Y_p - H U_p``.
+    ``sqrt((1 - coh) / (2 n coh))`` (Bendat and Piersol); H1 is biased low by
+    noise on ``tau_M`` (errors in variables) and, in closed loop, by noise fed
+    back into ``tau_M``: with an ``r`` column the estimate is ``S_ry / S_ru``.
+    Periodic: H is the ratio of the period-averaged spectra ``Ybar / Ubar``; its
+    variance ``(var_Y + |H|^2 var_U - 2 Re(conj(H) cov_UY)) / |Ubar|^2`` comes
+    from the scatter over periods of both spectra (errors in variables), and
+    `twoinertia.ident.fit` fits the spectra themselves, weighted by that noise.
     """
     if period is not None:
         return _periodic_frf(log, period, skip_periods)
-    return _welch_frf(log, nperseg, window)
+    return _welch_frf(log, nperseg, window, log.r is not None if use_r is None else use_r)

@@ -37,6 +37,8 @@ __all__ = ["Log", "LogError", "read_log", "require_duration", "write_log_csv"]
 DT_REL_TOL = 1e-3
 
 _STANDARD = ("t", "tau_M", "theta_M", "theta_L")
+COLUMNS = (*_STANDARD, "r")
+"""Canonical column names: the four a log needs and the optional excitation/reference ``r``."""
 
 
 def _default_where(i: int) -> str:
@@ -107,6 +109,10 @@ class Log:
         Drive-side (motor) encoder angle [rad].
     theta_L : array_like
         Load-side encoder angle [rad].
+    r : array_like, optional
+        External excitation or reference the run was driven by (a torque
+        excitation [N m] or a velocity reference [rad/s]); uncorrelated with
+        the noise, it makes the joint input-output FRF estimate possible.
     source : str
         Where the log came from (file name), used in error messages.
 
@@ -126,12 +132,15 @@ class Log:
     tau_M: NDArray[np.float64]
     theta_M: NDArray[np.float64]
     theta_L: NDArray[np.float64]
+    r: NDArray[np.float64] | None = None
     source: str = "log"
     dt: float = field(init=False, default=0.0)
 
     def __post_init__(self) -> None:
         cols = {}
-        for name in _STANDARD:
+        for name in COLUMNS:
+            if name == "r" and self.r is None:
+                continue
             a = np.array(getattr(self, name), dtype=float)
             a.setflags(write=False)
             object.__setattr__(self, name, a)
@@ -140,12 +149,13 @@ class Log:
 
     @classmethod
     def from_columns(cls, columns: Mapping[str, Any], source: str = "log") -> Log:
-        """A log from a mapping with ``t, tau_M, theta_M, theta_L`` (other keys ignored)."""
-        return cls(**{name: columns[name] for name in _STANDARD}, source=source)
+        """A log from a mapping with ``t, tau_M, theta_M, theta_L`` and optionally ``r``."""
+        return cls(**{name: columns[name] for name in COLUMNS if name in columns}, source=source)
 
     def head(self, n: int) -> Log:
         """The first ``n`` samples."""
-        return Log.from_columns({name: getattr(self, name)[:n] for name in _STANDARD}, self.source)
+        cols = {name: getattr(self, name) for name in COLUMNS if getattr(self, name) is not None}
+        return Log.from_columns({k: v[:n] for k, v in cols.items()}, self.source)
 
     @property
     def n(self) -> int:
