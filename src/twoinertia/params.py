@@ -7,6 +7,10 @@ half-width ``eps`` (Section II-C: eps = 6.0 mrad). All values are SI.
 TOML files hold one table ``[plant]`` whose keys are the field names. A value
 may be a plain number in the field's SI unit, or a string ``"<number> <unit>"``
 in that unit or one of its listed alternatives (``"6 mrad"``, ``"1.05e-3 kg m^2"``).
+An optional table ``[uncertainty]`` holds standard errors of the same fields
+(same keys, units and spellings, values >= 0), e.g. from ``twoinertia identify
+bench``; `load_params` checks it and leaves it out of `PlantParams`,
+`load_uncertainty` returns it. Unknown tables and keys are rejected.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ __all__ = [
     "check_positive",
     "check_nonnegative",
     "load_params",
+    "load_uncertainty",
     "save_params",
 ]
 
@@ -186,13 +191,7 @@ def params_from_mapping(data: dict[str, Any], *, source: str = "mapping") -> Pla
     return PlantParams(**values)
 
 
-def load_params(path: str | Path) -> PlantParams:
-    """Load `PlantParams` from a TOML file with a ``[plant]`` table.
-
-    Missing keys take the Table I defaults. Raises `ParameterError` naming the
-    file and key for malformed TOML, unknown keys, unknown units or bad values.
-    """
-    path = Path(path)
+def _read_toml(path: Path) -> dict[str, Any]:
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
@@ -201,14 +200,49 @@ def load_params(path: str | Path) -> PlantParams:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path}: malformed TOML: {exc}") from None
-    extra = sorted(set(doc) - {"plant"})
+    extra = sorted(set(doc) - {"plant", "uncertainty"})
     if extra:
-        raise ParameterError(f"{path}: unknown table(s) {extra}; the file holds one table [plant]")
+        raise ParameterError(
+            f"{path}: unknown table(s) {extra}; the file holds [plant] and optionally [uncertainty]"
+        )
+    if "uncertainty" in doc and not isinstance(doc["uncertainty"], dict):
+        raise ParameterError(f"{path}: uncertainty must be a table, written [uncertainty]")
+    return doc
+
+
+def _uncertainty(doc: dict[str, Any], path: Path) -> dict[str, float]:
+    table = doc.get("uncertainty", {})
+    unknown = sorted(set(table) - set(_UNITS))
+    if unknown:
+        raise ParameterError(
+            f"{path}: unknown key(s) {unknown} in [uncertainty]; known keys: {list(_UNITS)}"
+        )
+    out = {}
+    for k, raw in table.items():
+        try:
+            v = check_nonnegative(k, _parse_value(k, raw), _UNITS[k][0])
+        except ParameterError as exc:
+            raise ParameterError(f"{path}: [uncertainty] {exc}") from None
+        out[k] = v
+    return out
+
+
+def load_params(path: str | Path) -> PlantParams:
+    """Load `PlantParams` from a TOML file with a ``[plant]`` table.
+
+    Missing keys take the Table I defaults. An ``[uncertainty]`` table is
+    checked (see `load_uncertainty`) but not part of the result. Raises
+    `ParameterError` naming the file and key for malformed TOML, unknown
+    tables or keys, unknown units or bad values.
+    """
+    path = Path(path)
+    doc = _read_toml(path)
     plant = doc.get("plant")
     if not isinstance(plant, dict):
         raise ParameterError(
             f"{path}: no [plant] table; write [plant] followed by J_M = ..., K = ..."
         )
+    _uncertainty(doc, path)
     try:
         return params_from_mapping(plant, source=str(path))
     except ParameterError as exc:
@@ -216,10 +250,60 @@ def load_params(path: str | Path) -> PlantParams:
         raise ParameterError(msg if msg.startswith(str(path)) else f"{path}: {msg}") from None
 
 
-def save_params(params: PlantParams, path: str | Path) -> None:
-    """Write `params` as TOML (SI numbers with unit comments); loads back equal."""
-    lines = ["# twoinertia plant parameters (SI units)", "[plant]"]
+def load_uncertainty(path: str | Path) -> dict[str, float]:
+    """Standard errors of the ``[uncertainty]`` table of a parameter file (SI; {} if none).
+
+    Parameters
+    ----------
+    path : str or Path
+        TOML parameter file (see the module docstring).
+    """
+    path = Path(path)
+    return _uncertainty(_read_toml(path), path)
+
+
+def save_params(
+    params: PlantParams,
+    path: str | Path,
+    *,
+    uncertainty: dict[str, float] | None = None,
+    comments: list[str] | None = None,
+) -> None:
+    """Write ``params`` as TOML (SI numbers with unit comments), atomically; loads back equal.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+    path : str or Path
+        Target file (written to a temporary file in its directory, then renamed).
+    uncertainty : dict of str to float, optional
+        Standard errors [SI] written as the ``[uncertainty]`` table.
+    comments : list of str, optional
+        Lines written as ``#`` comments at the top (e.g. where the values come from).
+    """
+    import os
+    import tempfile
+
     units = PlantParams.units()
+    unknown = sorted(set(uncertainty or {}) - set(units))
+    if unknown:
+        raise ParameterError(f"unknown uncertainty key(s) {unknown}; known keys: {list(units)}")
+    lines = ["# twoinertia plant parameters (SI units)"]
+    lines += [f"# {c}" for c in comments or []]
+    lines.append("[plant]")
     for k, v in params.to_dict().items():
         lines.append(f"{k} = {float(v)!r}  # {units[k]}")
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    if uncertainty:
+        lines += ["", "# standard errors of the values above", "[uncertainty]"]
+        for k, v in uncertainty.items():
+            lines.append(f"{k} = {check_nonnegative(k, v, units[k])!r}  # {units[k]}")
+    p = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write("\n".join(lines) + "\n")
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

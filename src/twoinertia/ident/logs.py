@@ -1,12 +1,20 @@
 """Measurement logs: reading, validation and atomic CSV writing.
 
 A log holds uniformly sampled time ``t`` [s], the drive-side torque ``tau_M``
-[N m] and the encoder angles ``theta_M``, ``theta_L`` [rad]. Three file types
-are read, all with the same column names: CSV with a header line (``.csv``,
-``.txt``), NumPy archives (``.npz``) and MATLAB files (``.mat``, read with
-`scipy.io.loadmat`). Conversions to SI happen here, at the edge: a current
-column [A] times the torque constant ``kt`` [N m/A], and encoder counts times
+[N m], the encoder angles ``theta_M``, ``theta_L`` [rad] and optionally the
+excitation or reference ``r`` the run was driven by. File types: CSV with a
+header line (``.csv``, ``.txt``), NumPy archives (``.npz``), MATLAB files
+(``.mat``: up to v7 with `scipy.io.loadmat`, v7.3 = HDF5 with h5py, top-level
+arrays and the fields of top-level structs as ``struct.field``) and Parquet
+(``.parquet``, ``.pq``, pyarrow). ``columns`` maps each canonical name to the
+file's column. Conversions to SI happen here, at the edge: a current column
+[A] times the torque constant ``kt`` [N m/A], and encoder counts times
 ``2 pi / 2**encoder_bits`` [rad/count].
+
+CSV is parsed by pyarrow's multithreaded C++ reader (`read_log` measured over
+20x the pure-Python reader on a 400 000-row log: ``benchmarks/bench_ident.py``).
+If it refuses the file, or the columns fail validation, the file is read
+again by the precise pure-Python reader, which produces the message.
 
 Every problem with a file raises `LogError` with a one-line message that names
 the file, and where relevant the column and the data row (1-based, header not
@@ -16,6 +24,7 @@ counted; CSV messages also give the line number in the file).
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 import tempfile
@@ -29,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from twoinertia.errors import LogError
 
-__all__ = ["Log", "LogError", "read_log", "require_duration", "write_log_csv"]
+__all__ = ["COLUMNS", "Log", "LogError", "read_log", "require_duration", "write_log_csv"]
 
 # Relative tolerance on the sample step: a step differing from the median step
 # by more than this fraction (plus float round-off of the time stamps) makes the
@@ -192,7 +201,48 @@ def require_duration(log: Log, n_samples: int, why: str) -> None:
         )
 
 
-def _read_csv(path: Path, wanted: list[str]) -> tuple[dict[str, NDArray[np.float64]], Callable]:
+def _read_csv_fast(path: Path, wanted: list[str], optional: list[str]) -> dict[str, Any] | None:
+    """pyarrow's CSV reader; None whenever it cannot give exactly what `_read_csv` would."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    try:
+        data = path.read_bytes()
+        if b"#" in data:
+            data = b"".join(ln for ln in io.BytesIO(data) if not ln.lstrip().startswith(b"#"))
+        first = next((ln for ln in io.BytesIO(data) if ln.strip()), b"")
+        raw = next(csv.reader([first.decode("utf-8")]), [])
+    except (OSError, UnicodeDecodeError):
+        return None
+    by_name = {h.strip(): h for h in raw}
+    if len(by_name) < len(raw) or any(c not in by_name for c in wanted):
+        return None
+    names = wanted + [c for c in optional if c in by_name]
+    try:
+        table = pacsv.read_csv(
+            pa.BufferReader(data),
+            convert_options=pacsv.ConvertOptions(
+                include_columns=[by_name[c] for c in names],
+                column_types={by_name[c]: pa.float64() for c in names},
+                null_values=[],
+                strings_can_be_null=False,
+                quoted_strings_can_be_null=False,
+            ),
+        )
+    except (pa.ArrowException, ValueError):
+        return None
+    out = {}
+    for c in names:
+        col = table.column(by_name[c])
+        if col.null_count:
+            return None
+        out[c] = col.to_numpy().astype(float, copy=False)
+    return out
+
+
+def _read_csv(
+    path: Path, wanted: list[str], optional: list[str]
+) -> tuple[dict[str, NDArray[np.float64]], Callable]:
     source = str(path)
     try:
         with path.open(newline="", encoding="utf-8") as fh:
@@ -215,7 +265,7 @@ def _read_csv(path: Path, wanted: list[str]) -> tuple[dict[str, NDArray[np.float
     def where(i: int) -> str:
         return f"row {i + 1} (line {line_no[i]})"
 
-    index = {c: header.index(c) for c in wanted}
+    index = {c: header.index(c) for c in wanted + [c for c in optional if c in header]}
     out: dict[str, NDArray[np.float64]] = {}
     for c, j in index.items():
         values = np.empty(len(body))
@@ -258,24 +308,55 @@ def _numeric_column(source: str, name: str, raw: object) -> NDArray[np.float64]:
     return values
 
 
-def _read_archive(path: Path, wanted: list[str], kind: str) -> dict[str, NDArray[np.float64]]:
+def _mat73(path: Path) -> dict[str, Any]:
+    """Numeric arrays of a MATLAB v7.3 (HDF5) file: top level and ``struct.field``."""
+    import h5py
+
+    found: dict[str, Any] = {}
+    with h5py.File(path, "r") as fh:
+        for name, obj in fh.items():
+            if name.startswith("#"):  # MATLAB's reference store
+                continue
+            items = obj.items() if isinstance(obj, h5py.Group) else [(None, obj)]
+            for sub, ds in items:
+                if isinstance(ds, h5py.Dataset):
+                    key = name if sub is None else f"{name}.{sub}"
+                    cls = ds.attrs.get("MATLAB_class", b"double")
+                    cls = cls.decode() if isinstance(cls, bytes) else str(cls)
+                    found[key] = ds[()] if cls not in ("char", "cell", "struct") else np.array([])
+    return found
+
+
+def _read_archive(
+    path: Path, wanted: list[str], optional: list[str], kind: str
+) -> dict[str, NDArray[np.float64]]:
     source = str(path)
     try:
         if kind == "npz":
             with np.load(path, allow_pickle=False) as data:
                 found = {k: data[k] for k in data.files}
-        else:
-            import scipy.io
+        elif kind == "parquet":
+            import pyarrow.parquet as pq
 
-            mat = scipy.io.loadmat(path)
-            found = {k: v for k, v in mat.items() if not k.startswith("__")}
+            table = pq.read_table(path)
+            found = {name: table.column(name).to_numpy() for name in table.column_names}
+        else:
+            import h5py
+
+            if h5py.is_hdf5(path):
+                found = _mat73(path)
+            else:
+                import scipy.io
+
+                mat = scipy.io.loadmat(path)
+                found = {k: v for k, v in mat.items() if not k.startswith("__")}
     except (OSError, ValueError, EOFError) as exc:
         # An empty or truncated file ends up here as well as a foreign one.
         if path.exists() and path.stat().st_size == 0:
             raise LogError(f"{source}: empty file") from None
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise LogError(f"{source}: cannot read {kind} file: {msg}") from None
-    except Exception as exc:  # scipy.io raises assorted types on malformed files
+    except Exception as exc:  # scipy.io, h5py and pyarrow raise assorted types on bad files
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise LogError(f"{source}: cannot read {kind} file: {msg}") from None
     if not found:
@@ -283,35 +364,58 @@ def _read_archive(path: Path, wanted: list[str], kind: str) -> dict[str, NDArray
     missing = [c for c in wanted if c not in found]
     if missing:
         raise LogError(f"{source}: missing column {missing[0]!r}; columns found: {sorted(found)}")
-    return {c: _numeric_column(source, c, found[c]) for c in wanted}
+    names = wanted + [c for c in optional if c in found]
+    return {c: _numeric_column(source, c, found[c]) for c in names}
+
+
+_SUFFIXES = {
+    ".csv": "csv",
+    ".txt": "csv",
+    ".npz": "npz",
+    ".mat": "mat",
+    ".parquet": "parquet",
+    ".pq": "parquet",
+}
 
 
 def read_log(
     path: str | os.PathLike[str],
     *,
+    columns: Mapping[str, str] | None = None,
     col_t: str = "t",
     col_tau: str = "tau_M",
     col_theta_M: str = "theta_M",
     col_theta_L: str = "theta_L",
     kt: float | None = None,
     encoder_bits: int | None = None,
+    fast: bool = True,
 ) -> Log:
-    """Read a measurement log from CSV, ``.npz`` or ``.mat``.
+    """Read a measurement log from CSV, ``.npz``, ``.mat`` (any version) or Parquet.
 
     Parameters
     ----------
     path : str or path-like
-        File; its suffix selects the reader (``.csv``/``.txt``, ``.npz``, ``.mat``).
+        File; its suffix selects the reader (``.csv``/``.txt``, ``.npz``,
+        ``.mat``, ``.parquet``/``.pq``).
+    columns : mapping of str to str, optional
+        File column of each canonical name (`COLUMNS`: ``t``, ``tau_M``,
+        ``theta_M``, ``theta_L``, ``r``), e.g. ``{"tau_M": "iq", "r": "exc"}``;
+        names left out keep the ``col_*`` arguments. The excitation/reference
+        ``r`` is read if mapped (then required) or if the file has a column
+        ``r``. Other columns are ignored.
     col_t, col_tau, col_theta_M, col_theta_L : str
         Names of the time [s], torque [N m] (or current [A], see ``kt``),
         motor angle and load angle [rad] (or counts, see ``encoder_bits``)
-        columns. Other columns are ignored.
+        columns (the same as ``columns``; kept for compatibility).
     kt : float, optional
         Torque constant [N m/A]. If given, the torque column is a motor current
         [A] and ``tau_M = kt * current``.
     encoder_bits : int, optional
         Encoder resolution [bit/rev]. If given, the angle columns hold integer
         counts, converted with ``2 pi / 2**encoder_bits`` [rad/count].
+    fast : bool
+        CSV: try pyarrow's reader first (False: the pure-Python reader only,
+        the baseline of ``benchmarks/bench_ident.py``; same result).
 
     Returns
     -------
@@ -324,7 +428,8 @@ def read_log(
         One-line message naming the problem: unknown file type, unreadable or
         empty file, missing column (with the columns found), non-numeric cell
         (row and column), NaN/inf (row and column), time not increasing or not
-        uniform (row and time), non-integer counts with ``encoder_bits``.
+        uniform (row and time), non-integer counts with ``encoder_bits``, an
+        unknown canonical name in ``columns``.
     """
     p = Path(path)
     source = str(p)
@@ -338,20 +443,31 @@ def read_log(
         raise LogError(
             f"{source}: encoder_bits must be an integer in [1, 64], got {encoder_bits!r}"
         )
-    wanted = [col_t, col_tau, col_theta_M, col_theta_L]
+    mapping = {"t": col_t, "tau_M": col_tau, "theta_M": col_theta_M, "theta_L": col_theta_L}
+    unknown = sorted(set(columns or {}) - set(COLUMNS))
+    if unknown:
+        raise LogError(
+            f"{source}: unknown column name(s) {unknown} in the mapping; known: {list(COLUMNS)}"
+        )
+    mapping.update(columns or {})
+    wanted = [mapping[c] for c in _STANDARD] + ([mapping["r"]] if "r" in mapping else [])
+    optional = [] if "r" in mapping else ["r"]
+    if len(set(wanted)) < len(wanted):
+        raise LogError(f"{source}: one file column mapped to two names: {mapping}")
+    mapping.setdefault("r", "r")
     suffix = p.suffix.lower()
-    if suffix not in (".csv", ".txt", ".npz", ".mat"):
-        raise LogError(f"{source}: unknown file type {p.suffix!r}; use .csv, .npz or .mat")
+    kind = _SUFFIXES.get(suffix)
+    if kind is None:
+        raise LogError(
+            f"{source}: unknown file type {p.suffix!r}; use .csv, .npz, .mat or .parquet"
+        )
     if not p.is_file():
         raise LogError(f"{source}: no such file")
-    where: Callable[[int], str] = _default_where
-    if suffix in (".csv", ".txt"):
-        cols, where = _read_csv(p, wanted)
-    else:
-        cols = _read_archive(p, wanted, suffix[1:])
-    _validate(source, cols, col_t, where)
-    if encoder_bits is not None:
-        for c in (col_theta_M, col_theta_L):
+
+    def encoder_check(cols: dict[str, NDArray[np.float64]], where: Callable[[int], str]) -> None:
+        if encoder_bits is None:
+            return
+        for c in (mapping["theta_M"], mapping["theta_L"]):
             frac = np.abs(cols[c] - np.round(cols[c]))
             bad = np.flatnonzero(frac > 1e-6)
             if bad.size:
@@ -360,14 +476,34 @@ def read_log(
                     f"{source}: {where(i)}, column {c!r}: encoder_bits={encoder_bits} given"
                     f" but {float(cols[c][i])!r} is not an integer count"
                 )
-    angle_scale = 2.0 * math.pi / 2.0**encoder_bits if encoder_bits is not None else 1.0
-    return Log(
-        t=cols[col_t],
-        tau_M=cols[col_tau] * (kt if kt is not None else 1.0),
-        theta_M=cols[col_theta_M] * angle_scale,
-        theta_L=cols[col_theta_L] * angle_scale,
-        source=source,
-    )
+
+    def build(cols: dict[str, NDArray[np.float64]], where: Callable[[int], str]) -> Log:
+        _validate(source, cols, mapping["t"], where)  # the messages with the file's rows
+        encoder_check(cols, where)
+        return _as_log(cols)
+
+    def _as_log(cols: dict[str, NDArray[np.float64]]) -> Log:
+        angle_scale = 2.0 * math.pi / 2.0**encoder_bits if encoder_bits is not None else 1.0
+        return Log(
+            t=cols[mapping["t"]],
+            tau_M=cols[mapping["tau_M"]] * (kt if kt is not None else 1.0),
+            theta_M=cols[mapping["theta_M"]] * angle_scale,
+            theta_L=cols[mapping["theta_L"]] * angle_scale,
+            r=cols.get(mapping["r"]),
+            source=source,
+        )
+
+    if kind != "csv":
+        return build(_read_archive(p, wanted, optional, kind), _default_where)
+    cols = _read_csv_fast(p, wanted, optional) if fast else None
+    if cols is not None:
+        try:
+            encoder_check(cols, _default_where)
+            return _as_log(cols)  # Log validates the columns
+        except LogError:
+            pass  # the precise reader below gives the message with the file's line numbers
+    slow, where = _read_csv(p, wanted, optional)
+    return build(slow, where)
 
 
 def write_log_csv(
