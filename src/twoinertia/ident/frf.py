@@ -28,6 +28,8 @@ MIN_AVERAGES = 4
 # Periodic averaging: a bin counts as excited when its input amplitude exceeds
 # this fraction of the largest one.
 EXCITED_REL = 1e-2
+# ... and its averaged amplitude this many standard deviations of its noise.
+EXCITED_SNR = 4.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -221,12 +223,15 @@ def _periodic_frf(log: Log, period: int, skip_periods: int) -> FRF:
     U = np.fft.rfft(log.tau_M[seg].reshape(n_per, P), axis=1)
     Ubar = U.mean(axis=0)
     mag = np.abs(Ubar)
-    bins = np.flatnonzero(mag > EXCITED_REL * np.max(mag[1:]))
+    var_U = np.sum(np.abs(U - Ubar) ** 2, axis=0) / (n_per - 1) / n_per
+    # Excited: well above the largest line's EXCITED_REL and above the noise of
+    # the average itself (noise on tau_M fills the lines a multisine leaves out).
+    excited = (mag > EXCITED_REL * np.max(mag[1:])) & (mag**2 > EXCITED_SNR**2 * var_U)
+    bins = np.flatnonzero(excited)
     bins = bins[bins > 0]
     f = bins / (P * log.dt)
-    U, Ubar = U[:, bins], Ubar[bins]
+    U, Ubar, var_U = U[:, bins], Ubar[bins], var_U[bins]
     dU = U - Ubar
-    var_U = np.sum(np.abs(dU) ** 2, axis=0) / (n_per - 1) / n_per
     out: dict[str, Any] = {}
     Ys, var_Y, cov_UY = [], [], []
     for k, y in (("M", log.theta_M), ("L", log.theta_L), ("tors", log.dtheta)):

@@ -13,11 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from twoinertia.ident.backlash import BacklashResult
+from twoinertia.ident.bench import BenchResult
 from twoinertia.ident.fit import FitResult
 from twoinertia.ident.frf import FRF
 from twoinertia.ident.logs import Log
 
-__all__ = ["plot_backlash", "plot_frf"]
+__all__ = ["plot_backlash", "plot_bench", "plot_frf"]
 
 
 def _figure(nrows: int, ncols: int, size: tuple[float, float]):
@@ -82,14 +83,14 @@ def plot_frf(frf: FRF, fit: FitResult, path: str | os.PathLike[str]) -> Path:
 
 
 def plot_backlash(log: Log, result: BacklashResult, path: str | os.PathLike[str]) -> Path:
-    """Torsion angle over time with the detected separations and contacts (Fig. 6).
+    """Torsion and backlash angle with the settled contacts and the traversals (Fig. 6).
 
     Parameters
     ----------
     log : Log
         The reversal record.
     result : BacklashResult
-        Detected traversals.
+        Detected traversals (and the contact estimate's signals, if it ran).
     path : str or path-like
         PNG file.
 
@@ -99,25 +100,102 @@ def plot_backlash(log: Log, result: BacklashResult, path: str | os.PathLike[str]
         The written file.
     """
     fig, ax = _figure(2, 1, (10.0, 6.0))
-    a0, a1 = ax[0, 0], ax[1, 0]
-    a0.plot(log.t, 1e3 * log.dtheta, "k-", lw=0.8, label="theta_M - theta_L")
-    for lvl in result.levels:
-        a0.axhline(1e3 * lvl, color="0.6", lw=0.6, ls=":")
-    for i, (t1, t2, _) in enumerate(result.traversals):
-        a0.axvspan(t1, t2, color="tab:orange", alpha=0.3, lw=0, label="t1..t2" if i == 0 else None)
-    a0.set_ylabel("torsion angle [mrad]")
-    a0.legend(loc="upper right")
-    a0.set_title(
-        f"backlash ({result.method}): eps = {1e3 * result.eps:.3f} mrad,"
-        f" {result.n_traversals} traversals"
-    )
-    a1.plot(log.t, log.theta_M, lw=0.8, label="theta_M")
-    a1.plot(log.t, log.theta_L, lw=0.8, label="theta_L")
-    a1.set_ylabel("angle [rad]")
-    a1.set_xlabel("time [s]")
-    a1.legend(loc="upper right")
-    for a in (a0, a1):
-        a.grid(True, lw=0.3)
+    _draw_backlash(ax[0, 0], ax[1, 0], log, result)
     p = Path(path)
     fig.savefig(p, dpi=100, format="png")
     return p
+
+
+def _draw_frf(ax_mag, ax_phase, frf: FRF, fit: FitResult) -> None:
+    f = frf.f
+    fd = np.geomspace(f[0], f[-1], 2000)
+    H_fit = fit.response(fd)
+    for j, (name, H, Hf) in enumerate(
+        (("theta_M / tau_M", frf.H_M, H_fit[0]), ("theta_L / tau_M", frf.H_L, H_fit[1]))
+    ):
+        color = ("tab:red", "tab:blue")[j]
+        ax_mag.semilogx(f, 20 * np.log10(np.abs(H)), ".", ms=2.0, color=color, label=name)
+        ax_mag.semilogx(fd, 20 * np.log10(np.abs(Hf)), "-", lw=1.0, color="k")
+        ax_phase.semilogx(f, np.degrees(np.unwrap(np.angle(H))), ".", ms=2.0, color=color)
+        ax_phase.semilogx(fd, np.degrees(np.unwrap(np.angle(Hf))), "-", lw=1.0, color="k")
+    ax_mag.set_ylabel("magnitude [dB rad/(N m)]")
+    ax_phase.set_ylabel("phase [deg]")
+    ax_phase.set_xlabel("frequency [Hz]")
+    ax_mag.legend(loc="lower left")
+    m, sd = fit.modal, fit.modal_std
+    ax_mag.set_title(
+        f"FRF ({frf.method}): f_r = {m['f_resonance_Hz']:.2f} Hz,"
+        f" zeta_r = {m['zeta_resonance']:.4f} +- {sd['zeta_resonance']:.2g};"
+        f" f_a = {m['f_antiresonance_Hz']:.2f} Hz,"
+        f" zeta_a = {m['zeta_antiresonance']:.4f} +- {sd['zeta_antiresonance']:.2g} (std)",
+        fontsize=9,
+    )
+    for a in (ax_mag, ax_phase):
+        a.axvspan(*fit.band, color="0.93", zorder=0)
+        a.grid(True, which="both", lw=0.3)
+
+
+def _draw_backlash(ax_phi, ax_T, log: Log, result: BacklashResult) -> None:
+    sig = result.signals
+    if sig is None:
+        ax_phi.plot(log.t, 1e3 * log.dtheta, "k-", lw=0.6, label="theta_M - theta_L")
+    else:
+        ax_phi.plot(log.t, 1e3 * log.dtheta, "-", color="0.7", lw=0.6, label="theta_M - theta_L")
+        ax_phi.plot(sig.t, 1e3 * sig.phi_s, "k-", lw=0.8, label="backlash angle (smoothed)")
+        for i, (b, e) in enumerate(sig.windows):
+            ax_phi.axvspan(
+                sig.t[b], sig.t[e], color="tab:green", alpha=0.25, lw=0,
+                label="settled contact" if i == 0 else None,
+            )  # fmt: skip
+        ax_T.plot(sig.t, sig.T_s_hat, "-", lw=0.8, color="tab:purple")
+    ax_T.set_ylabel("T_s_hat [N m]")
+    ax_T.set_xlabel("time [s]")
+    for i, (t1, t2, _) in enumerate(result.traversals):
+        ax_phi.axvspan(
+            t1, t2, color="tab:orange", alpha=0.25, lw=0, label="t1..t2" if i == 0 else None
+        )
+    lo, hi = result.eps_ci
+    ax_phi.set_title(
+        f"backlash ({result.method}): eps = {1e3 * result.eps:.4f} mrad"
+        f" (95 % CI {1e3 * lo:.4f} .. {1e3 * hi:.4f}), {result.n_traversals} traversals",
+        fontsize=9,
+    )
+    ax_phi.set_ylabel("angle [mrad]")
+    ax_phi.legend(loc="upper right", fontsize=7)
+    for a in (ax_phi, ax_T):
+        a.grid(True, lw=0.3)
+
+
+def plot_bench(result: BenchResult, path: str | os.PathLike[str]) -> Path:
+    """One page with both fits: the FRFs with the fitted model, the backlash angle.
+
+    Parameters
+    ----------
+    result : BenchResult
+        From `twoinertia.ident.identify_bench`.
+    path : str or path-like
+        PNG file.
+
+    Returns
+    -------
+    pathlib.Path
+        The written file.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11.0, 11.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.subplots(4, 1, gridspec_kw={"height_ratios": [2, 1, 2, 1]})
+    ax[0].sharex(ax[1])
+    ax[2].sharex(ax[3])
+    _draw_frf(ax[0], ax[1], result.frf, result.fit)
+    _draw_backlash(ax[2], ax[3], result.backlash_log, result.backlash)
+    p = result.params
+    fig.suptitle(
+        f"bench: J_M = {p.J_M:.4g}, J_L = {p.J_L:.4g} kg m^2, K = {p.K:.4g} N m/rad,"
+        f" D_M = {p.D_M:.3g}, D_L = {p.D_L:.3g} N m s/rad, eps = {1e3 * p.eps:.4g} mrad"
+    )
+    out = Path(path)
+    fig.savefig(out, dpi=100, format="png")
+    return out

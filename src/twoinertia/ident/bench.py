@@ -1,0 +1,188 @@
+"""One-call identification of a bench: FRF fit, then the backlash with that model.
+
+`identify_bench` runs what ``twoinertia identify bench`` does: estimate the
+FRFs of a torque-excitation log (periodic averaging with the errors-in-
+variables fit when the period is given), fit the two-inertia model, hand
+the fitted ``J_M, D_M, K`` with their standard errors to the contact estimate
+of the backlash (`twoinertia.ident.contact`) on a reversal log, and collect a
+`PlantParams` with the standard errors of every value. `BenchResult.write_params`
+writes them as a parameter file with an ``[uncertainty]`` table that
+``twoinertia design --params`` and ``reproduce --params`` read.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from twoinertia.errors import LogError
+from twoinertia.ident._stats import t_quantile
+from twoinertia.ident.backlash import BacklashResult, identify_backlash
+from twoinertia.ident.estimates import num
+from twoinertia.ident.fit import FitResult, fit_two_inertia
+from twoinertia.ident.frf import FRF, estimate_frf
+from twoinertia.ident.logs import Log
+from twoinertia.params import PlantParams, save_params
+
+__all__ = ["BenchResult", "identify_bench", "whole_periods"]
+
+
+def whole_periods(log: Log, period_s: float) -> tuple[Log, int, list[str]]:
+    """The log trimmed to whole periods of ``period_s`` [s], the period in samples, notes.
+
+    Raises
+    ------
+    LogError
+        If ``period_s`` is not a positive whole number (>= 4) of sample steps.
+    """
+    if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and period_s > 0):
+        raise LogError(f"period_s must be a positive number of seconds, got {period_s!r}")
+    period = round(period_s / log.dt)
+    if period < 4 or abs(period_s / log.dt - period) > 1e-6 * period:
+        raise LogError(
+            f"period {period_s} s is not a whole number (>= 4) of the log's sample steps"
+            f" dt = {log.dt:g} s"
+        )
+    extra = log.n % period
+    if not extra:
+        return log, period, []
+    note = f"dropped the last {extra} samples of {log.source} to keep whole periods"
+    return log.head(log.n - extra), period, [note]
+
+
+@dataclass(frozen=True, eq=False)
+class BenchResult:
+    """Identified bench.
+
+    Attributes
+    ----------
+    params : PlantParams
+        Fitted ``J_M, J_L, K, D_M, D_L``, identified ``eps``, the given ``c_contact``.
+    uncertainty : dict of str to float
+        Standard errors in SI units: the fit's, and for ``eps`` the half-width
+        of its 95 % interval over the normal quantile.
+    frf : FRF
+        Measured responses.
+    fit : FitResult
+        Two-inertia fit (modal quantities and their CIs included).
+    backlash : BacklashResult
+        Backlash estimates (``"contact"`` with the fitted model, the paper's beside).
+    frf_log, backlash_log : Log
+        The inputs.
+    notes : list of str
+        What was trimmed or could not be determined.
+    """
+
+    params: PlantParams
+    uncertainty: dict[str, float]
+    frf: FRF
+    fit: FitResult
+    backlash: BacklashResult
+    frf_log: Log
+    backlash_log: Log
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary: parameters, standard errors, the fit, the backlash, notes."""
+        return {
+            "params": self.params.to_dict(),
+            "uncertainty": {k: num(v) for k, v in self.uncertainty.items()},
+            "frf": {"source": self.frf_log.source, "method": self.frf.method, **self.fit.to_dict()},
+            "backlash": {"source": self.backlash_log.source, **self.backlash.to_dict()},
+            "notes": list(self.notes) + list(self.fit.notes) + list(self.backlash.notes),
+        }
+
+    def write_params(self, path: str | os.PathLike[str]) -> Path:
+        """Write the parameter file with its ``[uncertainty]`` table (atomically)."""
+        m = self.fit.modal
+        comments = [
+            f"identified from {self.frf_log.source} (FRF, {self.frf.method}) and"
+            f" {self.backlash_log.source} (backlash, {self.backlash.method})",
+            f"resonance {m['f_resonance_Hz']:.4g} Hz (zeta {m['zeta_resonance']:.4g}),"
+            f" antiresonance {m['f_antiresonance_Hz']:.4g} Hz"
+            f" (zeta {m['zeta_antiresonance']:.4g})",
+        ]
+        finite = {k: v for k, v in self.uncertainty.items() if math.isfinite(v)}
+        save_params(self.params, path, uncertainty=finite, comments=comments)
+        return Path(path)
+
+
+def identify_bench(
+    frf_log: Log,
+    backlash_log: Log,
+    *,
+    period_s: float | None = None,
+    band: tuple[float, float] | None = None,
+    delay: bool = False,
+    c_contact: float = 0.0,
+    backlash_method: str | None = None,
+    cutoff_Hz: float | None = None,
+) -> BenchResult:
+    """FRF fit and backlash of a bench; the fitted model feeds the backlash estimate.
+
+    Parameters
+    ----------
+    frf_log : Log
+        Torque-excitation record (gear kept in contact), with ``r`` for the
+        joint input-output estimate of a non-periodic closed-loop run.
+    backlash_log : Log
+        Drive-side velocity-control reversals (Fig. 6).
+    period_s : float, optional
+        Period of a periodic excitation [s]: periodic averaging and the
+        errors-in-variables fit (the log is trimmed to whole periods).
+        Default: Welch.
+    band : (float, float), optional
+        Fit band [Hz] (default: where the coherence is >= 0.9).
+    delay : bool
+        Also fit a pure delay.
+    c_contact : float
+        Contact damping of the gear [N m s/rad] for the backlash angle (the
+        FRF cannot tell it from the D's; default 0, the pure dead zone).
+    backlash_method : str, optional
+        Headline backlash method (default ``"contact"``).
+    cutoff_Hz : float, optional
+        Smoothing cutoff of the contact estimate [Hz] (default automatic).
+
+    Returns
+    -------
+    BenchResult
+
+    Raises
+    ------
+    LogError
+        For logs the estimators cannot use (messages name the file).
+    """
+    notes: list[str] = []
+    if period_s is not None:
+        frf_log, period, trimmed = whole_periods(frf_log, period_s)
+        notes += trimmed
+        frf = estimate_frf(frf_log, period=period)
+    else:
+        frf = estimate_frf(frf_log)
+    fit = fit_two_inertia(frf, band=band, delay=delay)
+    model = fit.to_params(eps=0.0, c_contact=c_contact)
+    model_std = {k: fit.std[k] for k in ("J_M", "D_M", "K")}
+    backlash = identify_backlash(
+        backlash_log,
+        model=model,
+        model_std=model_std,
+        method=backlash_method,
+        cutoff_Hz=cutoff_Hz,
+    )
+    lo, hi = backlash.eps_ci
+    uncertainty = {k: fit.std[k] for k in ("J_M", "J_L", "D_M", "D_L", "K")}
+    uncertainty["eps"] = (hi - lo) / (2.0 * t_quantile(math.inf))
+    params = fit.to_params(eps=backlash.eps, c_contact=c_contact)
+    return BenchResult(
+        params=params,
+        uncertainty=uncertainty,
+        frf=frf,
+        fit=fit,
+        backlash=backlash,
+        frf_log=frf_log,
+        backlash_log=backlash_log,
+        notes=notes,
+    )
