@@ -19,8 +19,8 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from generators import ReversalSpec, reversal_log
 
+from ident.generators import ReversalSpec, reversal_log
 from twoinertia.ident import Log, identify_backlash
 
 __all__ = [

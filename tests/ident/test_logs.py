@@ -251,3 +251,108 @@ def test_write_log_csv_leaves_nothing_behind_on_error(tmp_path):
         write_log_csv(target, **c, extra={"tau_M": np.zeros(N)})
     assert target.read_text() == "previous contents\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.csv"]
+
+
+# ----------------------------------------------------------------------------- formats and mapping
+
+
+def _mat73(path: Path, arrays: dict, struct: dict | None = None) -> Path:
+    """A MATLAB v7.3 file as MATLAB writes it: HDF5 with a 512-byte text header,
+    column vectors stored transposed (1 x n) with a MATLAB_class attribute."""
+    import h5py
+
+    with h5py.File(path, "w", userblock_size=512) as fh:
+        for name, a in arrays.items():
+            ds = fh.create_dataset(name, data=np.asarray(a, dtype=float)[None, :])
+            ds.attrs["MATLAB_class"] = np.bytes_("double")
+        if struct:
+            g = fh.create_group("rec")
+            g.attrs["MATLAB_class"] = np.bytes_("struct")
+            for name, a in struct.items():
+                g.create_dataset(name, data=np.asarray(a, dtype=float)[None, :])
+        fh.create_dataset("label", data=np.array([[104, 105]], dtype=np.uint16))
+        fh["label"].attrs["MATLAB_class"] = np.bytes_("char")
+    with path.open("r+b") as fh:
+        fh.write(b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: test HDF5 schema 1.00 .")
+    return path
+
+
+def test_mat73_round_trip_with_struct_fields(tmp_path):
+    c = _columns(5)
+    path = _mat73(tmp_path / "v73.mat", {"t": c["t"], "tau_M": c["tau_M"]}, struct=c)
+    log = read_log(path, columns={"theta_M": "rec.theta_M", "theta_L": "rec.theta_L"})
+    for k, v in c.items():
+        np.testing.assert_allclose(getattr(log, k), v, rtol=EXACT, atol=EXACT)
+    msg = _error(path, columns={"theta_M": "rec.nope"})
+    assert "missing column 'rec.nope'" in msg and "'rec.theta_L'" in msg
+
+
+def test_parquet_round_trip_and_errors(tmp_path):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    c = _columns(6)
+    r = np.sin(np.arange(N))
+    pq.write_table(pa.table({**c, "exc": r, "note": ["x"] * N}), tmp_path / "a.parquet")
+    log = read_log(tmp_path / "a.parquet", columns={"r": "exc"})
+    np.testing.assert_allclose(log.r, r, rtol=EXACT, atol=EXACT)
+    np.testing.assert_allclose(log.tau_M, c["tau_M"], rtol=EXACT, atol=EXACT)
+    assert "missing column 'absent'" in _error(
+        tmp_path / "a.parquet", columns={"theta_L": "absent"}
+    )
+    (tmp_path / "bad.parquet").write_bytes(b"PAR1 not really")
+    assert "cannot read parquet" in _error(tmp_path / "bad.parquet")
+    msg = _error(tmp_path / "a.parquet", columns={"tau_M": "note"})
+    assert "row 1, column 'note'" in msg and "not a number" in msg
+
+
+def test_every_column_can_be_mapped_and_r_is_read_when_present(tmp_path):
+    c = _columns(7)
+    renamed = {"time": c["t"], "iq": c["tau_M"], "enc_m": c["theta_M"], "enc_l": c["theta_L"]}
+    path = tmp_path / "m.csv"
+    write_log_csv(path, **c, extra={"r": np.ones(N)})
+    assert read_log(path).r is not None  # a column named r is picked up
+    np.savez(tmp_path / "m.npz", **renamed, ref=np.arange(N, dtype=float))
+    mapping = {"t": "time", "tau_M": "iq", "theta_M": "enc_m", "theta_L": "enc_l", "r": "ref"}
+    log = read_log(tmp_path / "m.npz", columns=mapping)
+    np.testing.assert_allclose(log.r, np.arange(N), rtol=EXACT, atol=EXACT)
+    assert read_log(tmp_path / "m.npz", columns={**mapping, "r": "ref"}).head(5).r.size == 5
+    assert "missing column 'exc'" in _error(tmp_path / "m.npz", columns={**mapping, "r": "exc"})
+    assert "unknown column name(s) ['torque']" in _error(
+        tmp_path / "m.npz", columns={"torque": "iq"}
+    )
+
+
+def test_fast_and_precise_csv_readers_agree(tmp_path):
+    rng = np.random.default_rng(9)
+    n = 5000
+    c = {
+        "t": np.arange(n) * DT,
+        "tau_M": rng.normal(size=n),
+        "theta_M": rng.normal(size=n),
+        "theta_L": rng.normal(size=n),
+    }
+    path = write_log_csv(tmp_path / "big.csv", **c, extra={"r": rng.normal(size=n)})
+    text = path.read_text().splitlines()
+    # Comment and blank lines, padded header names: the fast path handles them too.
+    path.write_text("# bench 3\n\n" + text[0].replace(",", " , ") + "\n" + "\n".join(text[1:]))
+    from twoinertia.ident.logs import _read_csv_fast
+
+    assert _read_csv_fast(path, ["t", "tau_M", "theta_M", "theta_L"], ["r"]) is not None
+    fast, slow = read_log(path), read_log(path, fast=False)
+    for k in ("t", "tau_M", "theta_M", "theta_L", "r"):
+        np.testing.assert_array_equal(getattr(fast, k), getattr(slow, k))
+        np.testing.assert_array_equal(getattr(fast, k), c[k] if k != "r" else fast.r)
+
+
+def test_fast_csv_path_failure_keeps_the_line_numbers(tmp_path):
+    # The fast reader refuses "1_0" (Python's float would take it) and a NaN
+    # is found by validation: both messages come from the precise reader.
+    def spoil(rows):
+        rows[2][3] = "nan"
+
+    path = _small_csv(tmp_path, spoil)
+    text = path.read_text()
+    path.write_text("# comment\n" + text)
+    msg = _error(path)
+    assert "row 3 (line 5)" in msg and "'theta_L'" in msg and "not finite" in msg
