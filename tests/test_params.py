@@ -237,3 +237,31 @@ def test_missing_file_is_a_parameter_error_naming_it(tmp_path: Path) -> None:
     path = tmp_path / "nope.toml"
     with pytest.raises(ParameterError, match="nope.toml"):
         load_params(path)
+
+
+def test_uncertainty_table_round_trips_and_is_checked(tmp_path):
+    from twoinertia.params import load_uncertainty
+
+    p = PlantParams(K=120.0, eps=4e-3)
+    std = {"K": 0.5, "eps": 2e-5}
+    path = tmp_path / "u.toml"
+    save_params(p, path, uncertainty=std, comments=["from a test"])
+    assert load_params(path) == p
+    assert load_uncertainty(path) == std
+    save_params(p, tmp_path / "plain.toml")
+    assert load_uncertainty(tmp_path / "plain.toml") == {}
+    for body, what in (
+        ("[uncertainty]\nstiffness = 1\n", "stiffness"),
+        ("[uncertainty]\nK = -1\n", "K"),
+        ('[uncertainty]\neps = "2 parsec"\n', "parsec"),
+        ("uncertainty = 3\n", "uncertainty must be a table"),
+    ):
+        bad = tmp_path / "bad.toml"
+        bad.write_text(
+            "[plant]\nK = 99\n" + body if body.startswith("[") else body + "[plant]\nK = 99\n"
+        )
+        with pytest.raises(ParameterError, match=what) as info:
+            load_params(bad)
+        assert str(bad) in str(info.value) and "\n" not in str(info.value)
+    with pytest.raises(ParameterError, match="unknown uncertainty key"):
+        save_params(p, path, uncertainty={"stiffness": 1.0})
