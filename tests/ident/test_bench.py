@@ -15,7 +15,8 @@ import pytest
 
 from ident.generators import FrfSpec, ReversalSpec, frf_log, reversal_log
 from twoinertia.cli import main
-from twoinertia.ident import Log, LogError, identify_bench
+from twoinertia.errors import ParameterError
+from twoinertia.ident import Log, identify_bench
 from twoinertia.ident.plots import plot_bench
 from twoinertia.params import load_params, load_uncertainty
 
@@ -75,9 +76,9 @@ def test_plot_page_of_both_fits(result, tmp_path):
     assert png.read_bytes()[:8] == PNG_SIGNATURE and png.stat().st_size > 30_000
 
 
-def test_bad_period_is_a_log_error(logs):
+def test_bad_period_is_a_parameter_error_and_partial_periods_are_trimmed(logs):
     _, frf, bl = logs
-    with pytest.raises(LogError, match="not a whole number"):
+    with pytest.raises(ParameterError, match="not a whole number"):
         identify_bench(frf, bl, period_s=0.00033)
     res = identify_bench(frf.head(frf.n - 123), bl, period_s=2.0)
     assert any("dropped the last" in n for n in res.notes)

@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from twoinertia.errors import LogError
 from twoinertia.ident._stats import t_quantile
 from twoinertia.ident.backlash import BacklashResult, identify_backlash
 from twoinertia.ident.estimates import num
@@ -27,30 +26,7 @@ from twoinertia.ident.frf import FRF, estimate_frf
 from twoinertia.ident.logs import Log
 from twoinertia.params import PlantParams, save_params
 
-__all__ = ["BenchResult", "identify_bench", "whole_periods"]
-
-
-def whole_periods(log: Log, period_s: float) -> tuple[Log, int, list[str]]:
-    """The log trimmed to whole periods of ``period_s`` [s], the period in samples, notes.
-
-    Raises
-    ------
-    LogError
-        If ``period_s`` is not a positive whole number (>= 4) of sample steps.
-    """
-    if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and period_s > 0):
-        raise LogError(f"period_s must be a positive number of seconds, got {period_s!r}")
-    period = round(period_s / log.dt)
-    if period < 4 or abs(period_s / log.dt - period) > 1e-6 * period:
-        raise LogError(
-            f"period {period_s} s is not a whole number (>= 4) of the log's sample steps"
-            f" dt = {log.dt:g} s"
-        )
-    extra = log.n % period
-    if not extra:
-        return log, period, []
-    note = f"dropped the last {extra} samples of {log.source} to keep whole periods"
-    return log.head(log.n - extra), period, [note]
+__all__ = ["BenchResult", "identify_bench"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,14 +130,11 @@ def identify_bench(
     ------
     LogError
         For logs the estimators cannot use (messages name the file).
+    ParameterError
+        For a ``period_s`` that is not a whole number of sample steps.
     """
-    notes: list[str] = []
-    if period_s is not None:
-        frf_log, period, trimmed = whole_periods(frf_log, period_s)
-        notes += trimmed
-        frf = estimate_frf(frf_log, period=period)
-    else:
-        frf = estimate_frf(frf_log)
+    frf = estimate_frf(frf_log, period_s=period_s, trim=True)
+    notes = [f"{frf_log.source}: {n}" for n in frf.notes]
     fit = fit_two_inertia(frf, band=band, delay=delay)
     model = fit.to_params(eps=0.0, c_contact=c_contact)
     model_std = {k: fit.std[k] for k in ("J_M", "D_M", "K")}
