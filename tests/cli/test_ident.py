@@ -259,3 +259,100 @@ def test_user_errors_exit_2(frf_log, capsys, tmp_path, argv, needle):
 def test_identify_needs_a_subcommand(capsys):
     assert cli.main(["identify"]) == 2
     assert cli.main(["experiment", "frf"]) == 2  # --out is required
+
+
+# ----------------------------------------------------------------------------- issue 10 glue
+
+
+@pytest.fixture(scope="module")
+def fitted(workdir, frf_log):
+    """The FRF fit of the bench written with its [uncertainty] table."""
+    out = workdir / "fitted.toml"
+    rc = cli.main(
+        ["identify", "frf", str(frf_log), "--period-s", "1", "--write-params", str(out),
+         "--eps", "0.004"]
+    )  # fmt: skip
+    assert rc == 0
+    return out
+
+
+def test_identify_frf_prints_modal_damping_with_intervals(frf_log, capsys):
+    capsys.readouterr()
+    assert cli.main(["identify", "frf", str(frf_log), "--period-s", "1"]) == 0
+    text = capsys.readouterr().out
+    line = next(ln for ln in text.splitlines() if ln.split()[:1] == ["zeta_resonance"])
+    value, std = (float(x) for x in line.split()[1:3])
+    lo, hi = (float(x) for x in line.split("[")[1].rstrip("]").split(","))
+    assert lo < value < hi and std > 0
+    res = _json(capsys, ["identify", "frf", str(frf_log), "--period-s", "1", "--json"])
+    assert res["eiv"] is True and res["ci"]["K"][0] < TRUE.K < res["ci"]["K"][1]
+
+
+def test_identify_backlash_with_the_fitted_model_is_the_contact_estimate(
+    backlash_log, fitted, capsys
+):
+    from twoinertia.params import load_uncertainty
+
+    assert load_uncertainty(fitted)["K"] > 0  # the fit wrote its standard errors
+    res = _json(capsys, ["identify", "backlash", str(backlash_log), "--params", str(fitted),
+                         "--json"])  # fmt: skip
+    assert res["method"] == "contact"
+    np.testing.assert_allclose(res["eps"], TRUE.eps, rtol=0.02)
+    assert res["eps_ci"][0] < TRUE.eps < res["eps_ci"][1]
+    assert set(res["estimates"]) == {"contact", "angles", "integral"}
+    capsys.readouterr()
+    assert cli.main(["identify", "backlash", str(backlash_log), "--params", str(fitted)]) == 0
+    text = capsys.readouterr().out
+    assert "95 % CI" in text and "contact" in text and "angles" in text
+    msg = _error(capsys, ["identify", "backlash", str(backlash_log), "--method", "contact"])
+    assert "--params" in msg
+
+
+def test_col_maps_every_column(frf_log, capsys, tmp_path):
+    path = tmp_path / "renamed.csv"
+    lines = frf_log.read_text().splitlines()
+    header = lines[0].split(",")
+    new = {"t": "time", "tau_M": "iq", "theta_M": "enc1", "theta_L": "enc2"}
+    path.write_text(",".join(new.get(h, h) for h in header) + "\n" + "\n".join(lines[1:]) + "\n")
+    argv = ["identify", "frf", str(path), "--period-s", "1", "--json"]
+    cols = [a for k, v in new.items() for a in ("--col", f"{k}={v}")]
+    res = _json(capsys, [*argv, *cols])
+    np.testing.assert_allclose(res["K"], TRUE.K, rtol=INERTIA_RTOL)
+    assert "missing column 'theta_M'" in _error(capsys, [*argv, *cols[:4]])
+    # A malformed option is argparse's usage error (usage, then the message; exit 2).
+    capsys.readouterr()
+    assert cli.main([*argv, "--col", "torque=iq"]) == 2
+    assert "NAME=COLUMN" in capsys.readouterr().err.splitlines()[-1]
+
+
+def test_identify_bench_writes_a_file_that_design_reads(frf_log, backlash_log, capsys, tmp_path):
+    out, png = tmp_path / "bench.toml", tmp_path / "bench.png"
+    res = _json(capsys, ["identify", "bench", "--frf", str(frf_log), "--period-s", "1",
+                         "--backlash", str(backlash_log), "--write-params", str(out),
+                         "--plot", str(png), "--json"])  # fmt: skip
+    p = load_params(out)
+    np.testing.assert_allclose(p.K, TRUE.K, rtol=INERTIA_RTOL)
+    np.testing.assert_allclose(p.eps, TRUE.eps, rtol=0.02)
+    assert res["params_file"] == str(out) and res["uncertainty"]["eps"] > 0
+    assert png.read_bytes()[:8] == PNG_SIGNATURE
+    capsys.readouterr()
+    assert cli.main(["design", "--params", str(out), "--json"]) == 0
+    design = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(design["design"]["nominal"]["K"], TRUE.K, rtol=INERTIA_RTOL)
+    capsys.readouterr()
+    assert cli.main(["identify", "bench", "--frf", str(frf_log), "--period-s", "1",
+                     "--backlash", str(backlash_log), "--write-params", str(out)]) == 0  # fmt: skip
+    assert "zeta_antiresonance" in capsys.readouterr().out
+
+
+def test_identify_bench_bad_log_is_one_line(frf_log, capsys, tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,tau_M,theta_M\n0,0,0\n")
+    msg = _error(capsys, ["identify", "bench", "--frf", str(bad), "--backlash", str(frf_log),
+                          "--write-params", str(tmp_path / "x.toml")])  # fmt: skip
+    assert "missing column 'theta_L'" in msg
+    assert not (tmp_path / "x.toml").exists()
+    argv = ["identify", "bench", "--frf", str(frf_log), "--backlash", str(frf_log)]
+    msg = _error(capsys, [*argv, "--period-s", "1", "--write-params", str(tmp_path / "x.toml")])
+    assert "no usable backlash traversal" in msg
+    assert not (tmp_path / "x.toml").exists()

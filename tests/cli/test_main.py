@@ -34,7 +34,7 @@ EXPECTED = {
     "list": (),
     "run": (),
     "reproduce": (),
-    "identify": ("frf", "backlash"),
+    "identify": ("frf", "backlash", "bench"),
     "experiment": ("frf", "backlash"),
     "export": ("c", "fmu"),
 }
@@ -123,7 +123,7 @@ def test_every_help_ends_with_a_working_example(
 
 def test_every_command_that_prints_results_has_json() -> None:
     leaves = [(p, q) for p, q in _leaves() if not _subcommands(q)]
-    assert len(leaves) == 11
+    assert len(leaves) == 12
     for path, q in leaves:
         assert "--json" in q._option_string_actions, path
 

@@ -1,8 +1,11 @@
-"""``twoinertia identify {frf,backlash}`` and ``twoinertia experiment {frf,backlash}``.
+"""``twoinertia identify {frf,backlash,bench}`` and ``twoinertia experiment {frf,backlash}``.
 
-Identification from a bench log (Section II-B/C: FRF and two-inertia fit,
-backlash by eq. (1)) and the simulated bench runs that produce such logs. The
-numerics are `twoinertia.ident`; this module parses and prints.
+Identification from bench logs (Section II-B/C: FRF and two-inertia fit with
+modal damping and intervals; backlash by the contact estimate with a model,
+the paper's eq. (1) beside it; both in one go with ``bench``) and the
+simulated bench runs that produce such logs. The numerics are
+`twoinertia.ident`; this module parses and prints. ``--col NAME=COLUMN`` maps
+any canonical column (``t, tau_M, theta_M, theta_L, r``) to the file's.
 """
 
 from __future__ import annotations
@@ -29,15 +32,48 @@ from twoinertia.params import PlantParams, save_params
 __all__ = ["register"]
 
 
-def _read(args: argparse.Namespace, *, kt: bool = True) -> Any:
+def _read(args: argparse.Namespace, path: str | None = None, *, kt: bool = True) -> Any:
     from twoinertia.ident.logs import read_log
 
+    columns = dict(args.col or [])
+    if args.col_tau is not None:
+        columns.setdefault("tau_M", args.col_tau)
     return read_log(
-        args.log,
-        col_tau=args.col_tau,
-        kt=args.kt if kt else None,
+        args.log if path is None else path,
+        columns=columns,
+        kt=getattr(args, "kt", None) if kt else None,
         encoder_bits=args.encoder_bits,
     )
+
+
+def column_pair(text: str) -> tuple[str, str]:
+    """argparse type: ``NAME=COLUMN`` with NAME a canonical log column.
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+    """
+    from twoinertia.ident.logs import COLUMNS
+
+    name, sep, column = text.partition("=")
+    if not sep or not column.strip() or name.strip() not in COLUMNS:
+        raise argparse.ArgumentTypeError(
+            f"expected NAME=COLUMN with NAME one of {', '.join(COLUMNS)}, got {text!r}"
+        )
+    return name.strip(), column.strip()
+
+
+def _ci(lo: float, hi: float, scale: float = 1.0) -> str:
+    return f"[{_fmt(scale * lo)}, {_fmt(scale * hi)}]"
+
+
+def _print_modal(fit: Any) -> None:
+    print(f"  {'modal':18s} {'value':>12s} {'std':>10s}  95 % CI")
+    for k in ("f_resonance_Hz", "zeta_resonance", "f_antiresonance_Hz", "zeta_antiresonance"):
+        print(
+            f"  {k:18s} {_fmt(fit.modal[k]):>12s} {_fmt(fit.modal_std[k]):>10s}  {_ci(*fit.ci(k))}"
+        )
 
 
 def _fmt(v: float | None) -> str:
@@ -73,7 +109,8 @@ def run_identify_frf(args: argparse.Namespace) -> int:
     notes = list(frf.notes) + list(fit.notes)
     eps = PlantParams.eps if args.eps is None else args.eps
     if written is not None:
-        save_params(fit.to_params(eps=eps), written)
+        std = {k: fit.std[k] for k in ("J_M", "J_L", "K", "D_M", "D_L")}
+        save_params(fit.to_params(eps=eps), written, uncertainty=std)
         if args.eps is None:
             notes.append(
                 f"eps is not identifiable from the FRF: {written} holds the"
@@ -100,9 +137,13 @@ def run_identify_frf(args: argparse.Namespace) -> int:
         f"  FRF: {frf.method}, {frf.n_averages} averages, {frf.f.size} frequencies;"
         f" fitted band {fit.band[0]:.4g}-{fit.band[1]:.4g} Hz ({fit.n_points} points)"
     )
+    _print_modal(fit)
     print(f"  {'parameter':10s} {'value':>12s} {'std':>12s}  unit")
     for k in ("J_M", "J_L", "K", "D_M", "D_L"):
-        print(f"  {k:10s} {_fmt(getattr(fit, k)):>12s} {_fmt(fit.std.get(k)):>12s}  {units[k]}")
+        flag = "  (poorly determined)" if k in fit.poorly_determined else ""
+        print(
+            f"  {k:10s} {_fmt(getattr(fit, k)):>12s} {_fmt(fit.std.get(k)):>12s}  {units[k]}{flag}"
+        )
     if fit.T_d is not None:
         print(f"  {'T_d':10s} {_fmt(fit.T_d):>12s} {_fmt(fit.std.get('T_d')):>12s}  s")
     print(f"  resonance      {fit.f_resonance_Hz:8.3f} Hz")
@@ -118,18 +159,28 @@ def run_identify_frf(args: argparse.Namespace) -> int:
 
 
 def run_identify_backlash(args: argparse.Namespace) -> int:
-    """Identify the dead-zone half-width eps of a log by eq. (1); print it.
+    """Identify the dead-zone half-width eps of a log; print every method's estimate.
 
     Parameters
     ----------
     args : argparse.Namespace
-        ``log``, ``json``, ``plot``, ``col_tau``, ``encoder_bits``, ``method``.
+        ``log``, ``json``, ``plot``, ``col``, ``col_tau``, ``encoder_bits``,
+        ``params`` (the motor-side model, with its ``[uncertainty]``),
+        ``method``, ``cutoff_hz``.
     """
     plot = None if args.plot is None else output_file(args.plot, "--plot", ".png")
     from twoinertia.ident.backlash import identify_backlash
+    from twoinertia.params import load_uncertainty
 
+    model = None if args.params is None else plant_params(args.params)
+    std = None if args.params is None else load_uncertainty(args.params)
+    if args.method == "contact" and model is None:
+        raise ParameterError("--method contact needs the motor-side model: add --params FILE")
     log = _read(args, kt=False)
-    res = identify_backlash(log, method=args.method)
+    model_std = None if std is None else {k: v for k, v in std.items() if k in _MODEL_STD}
+    res = identify_backlash(
+        log, model=model, model_std=model_std, method=args.method, cutoff_Hz=args.cutoff_hz
+    )
     if plot is not None:
         from twoinertia.ident.plots import plot_backlash
 
@@ -141,13 +192,71 @@ def run_identify_backlash(args: argparse.Namespace) -> int:
             out["plot"] = str(plot)
         print_json(out)
         return 0
-    print(f"Backlash of {log.source} (eq. (1), method {res.method!r})")
+    print(f"Backlash of {log.source} (method {res.method!r})")
     print(f"  eps      = {1e3 * res.eps:.4f} mrad  (half-width; total play 2 eps)")
+    print(f"  95 % CI  = {_ci(*res.eps_ci, scale=1e3)} mrad")
     print(f"  eps_std  = {_fmt(1e3 * res.eps_std)} mrad  (spread of single traversals)")
     print(f"  traversals {res.n_traversals} used, {res.n_rejected} rejected")
+    for name, e in res.estimates.items():
+        print(
+            f"  {name:9s} eps = {1e3 * e.eps:.4f} mrad, 95 % CI {_ci(*e.ci, scale=1e3)} mrad,"
+            f" {e.n_traversals} traversals"
+        )
     print(f"  contact levels {1e3 * res.levels[0]:.4f} / {1e3 * res.levels[1]:.4f} mrad")
     for note in res.notes:
         print(f"  note: {note}")
+    if plot is not None:
+        print(f"  wrote {plot}")
+    return 0
+
+
+_MODEL_STD = ("J_M", "D_M", "K", "c_contact")
+
+
+def run_identify_bench(args: argparse.Namespace) -> int:
+    """FRF fit and backlash of one bench, the fitted model feeding the backlash; write both.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``frf``, ``backlash``, ``write_params``, ``json``, ``plot``, ``period_s``,
+        ``c_contact``, ``col``, ``col_tau``, ``kt``, ``encoder_bits``.
+    """
+    written = output_file(args.write_params, "--write-params", ".toml")
+    plot = None if args.plot is None else output_file(args.plot, "--plot", ".png")
+    from twoinertia.ident.bench import identify_bench
+
+    result = identify_bench(
+        _read(args, args.frf),
+        _read(args, args.backlash),
+        period_s=args.period_s,
+        c_contact=args.c_contact,
+    )
+    result.write_params(written)
+    if plot is not None:
+        from twoinertia.ident.plots import plot_bench
+
+        plot_bench(result, plot)
+    if args.json:
+        out = result.to_dict()
+        out["params_file"] = str(written)
+        if plot is not None:
+            out["plot"] = str(plot)
+        print_json(out)
+        return 0
+    units = PlantParams.units()
+    fit, bl = result.fit, result.backlash
+    print(f"Bench identified from {args.frf} (FRF, {result.frf.method}) and {args.backlash}")
+    _print_modal(fit)
+    print(f"  {'parameter':10s} {'value':>12s} {'std':>12s}  unit")
+    for k, v in result.params.to_dict().items():
+        flag = "  (poorly determined)" if k in fit.poorly_determined else ""
+        std = result.uncertainty.get(k)
+        print(f"  {k:10s} {_fmt(v):>12s} {_fmt(std):>12s}  {units[k]}{flag}")
+    print(f"  eps by {bl.method}: 95 % CI {_ci(*bl.eps_ci, scale=1e3)} mrad")
+    for note in result.to_dict()["notes"]:
+        print(f"  note: {note}")
+    print(f"  wrote {written} (read it with: twoinertia design --params {written})")
     if plot is not None:
         print(f"  wrote {plot}")
     return 0
@@ -240,15 +349,25 @@ def run_experiment_backlash(args: argparse.Namespace) -> int:
     return 0
 
 
-def _log_options(p: argparse.ArgumentParser, *, kt: bool = True) -> None:
-    p.add_argument("log", metavar="LOG", help="measurement log (.csv, .npz or .mat)")
+def _log_options(p: argparse.ArgumentParser, *, kt: bool = True, log: bool = True) -> None:
+    if log:
+        p.add_argument(
+            "log", metavar="LOG", help="measurement log (.csv, .npz, .mat incl. v7.3, .parquet)"
+        )
     add_json(p)
     p.add_argument("--plot", metavar="FILE.png", help="write a PNG figure")
     p.add_argument(
+        "--col",
+        type=column_pair,
+        action="append",
+        metavar="NAME=COLUMN",
+        help="file column of a log column, repeatable; NAME one of t, tau_M, theta_M,"
+        " theta_L, r (excitation or reference, for the joint FRF estimate)",
+    )
+    p.add_argument(
         "--col-tau",
         metavar="NAME",
-        default="tau_M",
-        help="torque column (default tau_M); a current column with --kt",
+        help="torque column (same as --col tau_M=NAME); a current column with --kt",
     )
     if kt:
         p.add_argument(
@@ -318,17 +437,62 @@ def register(subparsers: Any) -> None:
     p = add_command(
         isub,
         "backlash",
-        "dead-zone half-width eps (eq. (1), Fig. 6)",
-        "twoinertia identify backlash bl.csv --json",
+        "dead-zone half-width eps (contact estimate with a model; eq. (1), Fig. 6)",
+        "twoinertia identify backlash bl.csv --params bench.toml --json",
     )
     _log_options(p, kt=False)
     p.add_argument(
+        "--params",
+        metavar="FILE",
+        help="motor-side model J_M, D_M, K (and c_contact) with its [uncertainty], e.g. from"
+        " 'identify frf --write-params': enables the unbiased contact estimate",
+    )
+    p.add_argument(
         "--method",
-        choices=("angles", "integral"),
-        default="angles",
-        help="encoder angles at t1, t2 (default, the paper's way) or the eq. (1) integral",
+        choices=("contact", "angles", "integral"),
+        help="headline estimate: backlash angle on the contact plateaus (default with"
+        " --params), encoder angles at t1, t2 (default without, the paper's way) or the"
+        " eq. (1) integral; all that can run are printed",
+    )
+    p.add_argument(
+        "--cutoff-hz",
+        type=float,
+        metavar="HZ",
+        help="smoothing cutoff of the contact estimate [Hz] (default: from the reversal period)",
     )
     p.set_defaults(func=run_identify_backlash)
+
+    p = add_command(
+        isub,
+        "bench",
+        "FRF fit and backlash in one go; writes the parameter file with uncertainties",
+        "twoinertia identify bench --frf frf.csv --period-s 1 --backlash bl.csv"
+        " --write-params bench.toml",
+    )
+    p.add_argument("--frf", required=True, metavar="LOG", help="torque-excitation log")
+    p.add_argument("--backlash", required=True, metavar="LOG", help="velocity-reversal log")
+    p.add_argument(
+        "--write-params",
+        required=True,
+        metavar="FILE.toml",
+        help="parameter file to write ([plant] and [uncertainty]; read by design --params)",
+    )
+    _log_options(p, log=False)
+    p.add_argument(
+        "--period-s",
+        type=float,
+        metavar="S",
+        help="period of a periodic excitation [s]: periodic averaging and the"
+        " errors-in-variables fit (default Welch)",
+    )
+    p.add_argument(
+        "--c-contact",
+        type=float,
+        default=0.0,
+        metavar="C",
+        help="contact damping of the gear [N m s/rad] (default 0: pure dead zone)",
+    )
+    p.set_defaults(func=run_identify_bench)
 
     exp = add_command(
         subparsers,

@@ -82,8 +82,9 @@ class BenchResult:
             f" (zeta {m['zeta_antiresonance']:.4g})",
         ]
         finite = {k: v for k, v in self.uncertainty.items() if math.isfinite(v)}
-        save_params(self.params, path, uncertainty=finite, comments=comments)
-        return Path(path)
+        out = Path(path)
+        save_params(self.params, out, uncertainty=finite, comments=comments)
+        return out
 
 
 def identify_bench(
