@@ -24,7 +24,6 @@ counted; CSV messages also give the line number in the file).
 from __future__ import annotations
 
 import csv
-import io
 import math
 import os
 import tempfile
@@ -150,8 +149,10 @@ class Log:
         for name in COLUMNS:
             if name == "r" and self.r is None:
                 continue
-            a = np.array(getattr(self, name), dtype=float)
-            a.setflags(write=False)
+            a = np.asarray(getattr(self, name), dtype=float)
+            if a.flags.writeable:  # a read-only array (a reader's own buffer) is kept as is
+                a = a.copy()
+                a.setflags(write=False)
             object.__setattr__(self, name, a)
             cols[name] = a
         object.__setattr__(self, "dt", _validate(self.source, cols, "t"))
@@ -202,16 +203,24 @@ def require_duration(log: Log, n_samples: int, why: str) -> None:
 
 
 def _read_csv_fast(path: Path, wanted: list[str], optional: list[str]) -> dict[str, Any] | None:
-    """pyarrow's CSV reader; None whenever it cannot give exactly what `_read_csv` would."""
+    """pyarrow's CSV reader; None whenever it cannot give exactly what `_read_csv` would.
+
+    Leading comment and blank lines are skipped; a comment further down makes
+    pyarrow fail, and the precise reader takes over.
+    """
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
     try:
-        data = path.read_bytes()
-        if b"#" in data:
-            data = b"".join(ln for ln in io.BytesIO(data) if not ln.lstrip().startswith(b"#"))
-        first = next((ln for ln in io.BytesIO(data) if ln.strip()), b"")
-        raw = next(csv.reader([first.decode("utf-8")]), [])
+        with path.open("rb") as fh:
+            head = fh.read(1 << 16)
+        lines = head.splitlines()
+        skip = 0
+        while skip < len(lines) and (not lines[skip].strip() or lines[skip].lstrip()[:1] == b"#"):
+            skip += 1
+        if skip == len(lines):
+            return None
+        raw = next(csv.reader([lines[skip].decode("utf-8")]), [])
     except (OSError, UnicodeDecodeError):
         return None
     by_name = {h.strip(): h for h in raw}
@@ -220,7 +229,8 @@ def _read_csv_fast(path: Path, wanted: list[str], optional: list[str]) -> dict[s
     names = wanted + [c for c in optional if c in by_name]
     try:
         table = pacsv.read_csv(
-            pa.BufferReader(data),
+            path,
+            read_options=pacsv.ReadOptions(skip_rows=skip),
             convert_options=pacsv.ConvertOptions(
                 include_columns=[by_name[c] for c in names],
                 column_types={by_name[c]: pa.float64() for c in names},
@@ -229,7 +239,7 @@ def _read_csv_fast(path: Path, wanted: list[str], optional: list[str]) -> dict[s
                 quoted_strings_can_be_null=False,
             ),
         )
-    except (pa.ArrowException, ValueError):
+    except (pa.ArrowException, OSError, ValueError):
         return None
     out = {}
     for c in names:
@@ -483,12 +493,15 @@ def read_log(
         return _as_log(cols)
 
     def _as_log(cols: dict[str, NDArray[np.float64]]) -> Log:
-        angle_scale = 2.0 * math.pi / 2.0**encoder_bits if encoder_bits is not None else 1.0
+        def scaled(name: str, factor: float | None) -> NDArray[np.float64]:
+            return cols[mapping[name]] if factor is None else cols[mapping[name]] * factor
+
+        angle_scale = 2.0 * math.pi / 2.0**encoder_bits if encoder_bits is not None else None
         return Log(
             t=cols[mapping["t"]],
-            tau_M=cols[mapping["tau_M"]] * (kt if kt is not None else 1.0),
-            theta_M=cols[mapping["theta_M"]] * angle_scale,
-            theta_L=cols[mapping["theta_L"]] * angle_scale,
+            tau_M=scaled("tau_M", kt),
+            theta_M=scaled("theta_M", angle_scale),
+            theta_L=scaled("theta_L", angle_scale),
             r=cols.get(mapping["r"]),
             source=source,
         )
