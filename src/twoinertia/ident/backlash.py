@@ -16,19 +16,36 @@
     and part of ``T_s/K`` at separation. Without a model they are all there is;
     the result's notes then say how large that bias is expected to be.
 
-Validation (``benchmarks/bench_ident.py``; table in ``docs/identification.md``)
--------------------------------------------------------------------------------
+Validation (``benchmarks/bench_ident.py``; full tables in ``docs/identification.md``)
+----------------------------------------------------------------------------------
 Reversal logs from generators independent of these estimators
 (``tests/ident/generators.py``: the exact backlash plant stepped under P and PI
 velocity loops written there, load Coulomb friction by a per-sample Karnopp
-model) over accelerations 5-500 rad/s^2, J_L/J_M 0.3-5, K 30-1000 N m/rad,
-eps 0.5-10 mrad, triangle and sine references, 16/20-bit encoders, torque
-noise 0-5e-3 N m, load Coulomb friction 0-0.05 N m, pure and damped contact.
-The contact estimate with the true model stays within max(2 % of eps, one
-encoder count) in every cell; the paper's estimators are off by up to tens of
-percent in the same cells (+24 % on the issue's ringing case, +13 % on its
-Coulomb case). See the docs for the tables and where each method stops
-holding.
+model), 38 cells over accelerations 5-500 rad/s^2, J_L/J_M 0.3-5, K 30-1000
+N m/rad, eps 0.5-10 mrad, triangle and sine references, 16/20-bit encoders,
+torque noise 0-5e-3 N m, load Coulomb friction 0-0.05 N m, pure and damped
+contact. Bias in % of eps (contact: true model; requirement max(2 % eps,
+one count))::
+
+    cell                           contact   angles (eq. 1)   integral (eq. 1)
+    base (Table I, 20 rad/s^2)       +0.00      +10.1             +10.0
+    a = 100 rad/s^2                  +0.01      +45.6             +45.3
+    a = 500 rad/s^2                  +0.02      no traversal      no traversal
+    K = 30 N m/rad                   -0.02      +30.9             +30.9
+    K = 1000 N m/rad                 +0.00       +2.6              +2.3
+    eps = 0.5 mrad                   +0.09      no traversal      no traversal
+    load Coulomb 0.05 N m            -0.00      +20.2             +20.0
+    16-bit encoders                  -0.11       -0.1              -0.5
+    issue: impact ringing            -0.01      +21.5             +21.4
+    issue: Coulomb load, sine        -0.01      +13.0             +12.8
+    impact chatter (a=5, J_L/J_M=0.3,
+      K=1000, eps=0.5 mrad)          -2.79      -1.3              -2.1
+
+37 of 38 cells meet the requirement; the one that does not is the chatter
+cell, where the light load never settles on the flank (the gear is open
+two thirds of the time in the settled windows). The 95 % interval of the
+contact estimate covered the truth in 95.0 % of 200 random cells with the
+exact model and 93.0 % with a model drawn from its stated standard errors.
 """
 
 from __future__ import annotations

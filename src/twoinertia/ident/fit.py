@@ -6,6 +6,31 @@ zero-order-hold model that sampled data measure) to the FRFs of
 `twoinertia.ident.frf.estimate_frf`. Undamped antiresonance
 ``w_a^2 = K / J_L`` (the zero of theta_M/T) and resonance
 ``w_r^2 = K (1/J_M + 1/J_L)``.
+
+Periodic FRFs are fitted on their averaged spectra with errors-in-variables
+weights (`fit_two_inertia`, Notes); the result reports the modal quantities
+(damped frequencies and damping ratios, `twoinertia.model.resonances`) with
+their standard errors and intervals, then the parameters, flagging those
+poorly determined.
+
+Validation (``benchmarks/bench_ident.py``, tables in ``docs/identification.md``)
+-------------------------------------------------------------------------------
+Closed-loop logs (light 3 Hz PI velocity loop on quantized angles, 2e-3 N m
+measurement noise on ``tau_M``) of four plants from an independent generator.
+Largest errors over the four plants, in %::
+
+    excitation 0.05 N m RMS       J, K    zeta_r   zeta_a
+    periodic, EIV fit             0.18     0.83     1.47
+    random, Welch H1              0.25    11.9      2.4
+    random, Welch S_ry/S_ru       0.06     2.3      4.7
+    excitation 0.01 N m RMS
+    periodic, EIV fit             1.00     1.6      9.9
+    periodic, ratio fit (no EIV)  1.65     1.1     18.1
+    random, Welch H1              4.9    137       47
+    random, Welch S_ry/S_ru       0.57     6.4      5.1
+
+Welch estimates smear lightly damped peaks (leakage) whatever the noise: use
+a periodic excitation for damping.
 """
 
 from __future__ import annotations
