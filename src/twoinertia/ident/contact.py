@@ -38,23 +38,32 @@ Plateaus
 1. The two levels of ``phi_s`` (two-means split) and a hysteresis switch at
    ``HYSTERESIS`` of the gap mark the traversals; between two traversals lies
    one contact phase.
-2. In each phase the *settled window* is the last run of samples where
-   ``phi_s`` stays within ``tol`` of the phase's level before the gear lets go,
-   shortened at both ends by ``MARGIN_TAUS`` filter time constants. Impact
-   bounces and the separation fall outside. ``tol`` is ``TOL_SIGMAS`` times
-   the scatter of ``phi_s`` in the windows (iterated from a tenth of the gap).
+2. The gear lets go where ``T_s_hat`` last exceeds ``TORQUE_SIGMAS`` times its
+   noise in the phase (the noise measured where ``phi_s`` is deep inside the
+   gap, ``T_s = 0`` there). The phase's *settled window* is the last run of
+   samples before that where ``phi_s`` stays within ``tol`` of the phase's
+   level, shortened by ``MARGIN_START_TAUS`` / ``MARGIN_END_TAUS`` filter time
+   constants: impact bounces and the separation fall outside. ``tol`` is
+   ``TOL_SIGMAS`` times the scatter of ``phi_s`` in the windows (iterated from
+   a tenth of the gap, at least ``TOL_FLOOR`` of it).
 3. The level of a phase is the mean of ``phi`` over its window; ``eps`` is half
    the distance between the mean levels of the two sides.
 4. Separation ``t1`` and contact ``t2`` of each crossing are where ``T_s_hat``
-   returns to and leaves zero: the last / first sample with ``|T_s_hat|``
-   above ``TORQUE_SIGMAS`` times its noise, which is measured where ``phi_s``
-   is deep inside the gap (``T_s = 0`` there).
+   returns to and leaves zero (the same noise-aware threshold).
+
+The smoothing cutoff follows the reversals (`auto_cutoff`: the median contact
+phase over `TAUS_PER_PHASE` filter time constants), lower when noise hides the
+two levels, and is doubled while a side has no settled window (a contact that
+settles late needs shorter margins).
 
 Uncertainty
 -----------
-The confidence interval combines the scatter of the plateau levels (Student
-t, both sides) and the model's uncertainty (``model_std`` of ``J_M, D_M, K,
-c_contact``) propagated through the exact sensitivities of the plateau means.
+The 95 % interval combines, in quadrature: the scatter of the plateau levels
+(Student t, both sides); the encoder resolution (each level may keep up to a
+count of quantization error); a settling term, the difference of the means of
+the two halves of each window (bounces or a departure left in the window);
+and the model's uncertainty (``model_std`` of ``J_M, D_M, K, c_contact``)
+propagated through the exact sensitivities of the plateau means.
 
 Where it stops holding
 ----------------------
@@ -127,10 +136,6 @@ _REL_STEP = 1e-6
 _MODEL_KEYS = ("J_M", "D_M", "K", "c_contact")
 
 
-def _rfob(model: PlantParams, cutoff_Hz: float, dt: float) -> TorqueObserver:
-    return TorqueObserver(J_n=model.J_M, D_n=model.D_M, cutoff_Hz=cutoff_Hz, dt=dt, name="RFOB")
-
-
 def torque_balance(log: Log, model: PlantParams) -> NDArray[np.float64]:
     """The transmitted torque from the motor side at ``t_1 .. t_{n-2}`` [N m].
 
@@ -149,8 +154,10 @@ def torque_balance(log: Log, model: PlantParams) -> NDArray[np.float64]:
         gain of its denominator (see the module docstring); smooth it with
         `smooth` for the RFOB estimate ``T_s_hat``.
     """
-    c = _rfob(model, FIRST_CUTOFFS_HZ[0], log.dt).coef
-    gain = 1.0 + c[3] + c[4]  # DC gain of the denominator: numerator / gain has unit DC gain
+    # The numerator over the denominator's DC gain does not depend on the cutoff.
+    obs = TorqueObserver(J_n=model.J_M, D_n=model.D_M, cutoff_Hz=FIRST_CUTOFFS_HZ[0], dt=log.dt)
+    c = obs.coef
+    gain = 1.0 + c[3] + c[4]
     u = log.tau_M[:-1]  # torque held over [t_{k-1}, t_k), k = 1 .. n-1
     w = np.diff(log.theta_M) / log.dt  # mean velocity over the same period
     raw = scipy.signal.lfilter(c[0:3], [gain], u) - scipy.signal.lfilter(c[5:8], [gain], w)
