@@ -8,8 +8,10 @@ from pathlib import Path
 import pytest
 
 from twoinertia.params import ParameterError
-from twoinertia.reproduce import CLAIMS, figures, reproduce
-from twoinertia.scenarios import CASES
+from twoinertia.plots import FIGURES
+from twoinertia.reproduce import reproduce
+from twoinertia.scenarios import CASES, CLAIMS
+from twoinertia.scenarios.fig07 import loop_reports
 
 PNG = b"\x89PNG\r\n\x1a\n"
 METRIC_NAMES = (
@@ -38,13 +40,15 @@ def run(tmp_path_factory) -> tuple[Path, dict, list]:
 def test_every_case_figure_and_file_is_written(run) -> None:
     out, payload, _ = run
     assert set(payload["cases"]) == set(CASES)
-    for f in figures():
+    for f in FIGURES:
         assert (out / f"{f.id}.png").read_bytes().startswith(PNG)
     assert (out / "index.html").exists()
     on_disk = json.loads((out / "metrics.json").read_text())
     assert set(on_disk) >= {"params", "design", "cases", "claims"}
     assert on_disk["params"]["eps"] == 0.006
     assert on_disk["design"]["f_ldob_Hz"] == payload["design"]["f_ldob_Hz"]
+    # The loop analyses are read from the fig07_loops case, not recomputed.
+    assert payload["design"] | loop_reports(CASES["fig07_loops"].run()) == payload["design"]
 
 
 def test_the_brief_s_metric_names_all_appear(run) -> None:
@@ -57,7 +61,7 @@ def test_progress_counts_every_step(run) -> None:
     _, _, calls = run
     total = calls[0][1]
     assert [c[0] for c in calls] == list(range(1, total + 1))
-    assert total == len(CASES) + len(figures()) + 1
+    assert total == len(CASES) + len(FIGURES) + 1
 
 
 def test_every_claim_is_checked_with_numbers_and_margin(run) -> None:

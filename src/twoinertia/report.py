@@ -5,9 +5,9 @@ embedded as ``data:image/png;base64`` URIs, styling is an inline ``<style>``, an
 there is no script and no external link. All text from the caller is escaped with
 :func:`html.escape`. :func:`write_metrics_json` writes the machine-readable twin.
 
-Both write atomically: the content goes to a temporary file in the destination
-directory, which then replaces the destination with :func:`os.replace`, so a reader
-never sees a half-written file.
+Both write atomically (`twoinertia._files.atomic_write`): the content goes to a
+temporary file in the destination directory, which then replaces the destination
+with :func:`os.replace`, so a reader never sees a half-written file.
 """
 
 from __future__ import annotations
@@ -18,13 +18,13 @@ import json
 import math
 import os
 import re
-import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from twoinertia._files import atomic_write
 from twoinertia.params import ParameterError
 
 __all__ = ["render_html", "write_metrics_json", "to_jsonable"]
@@ -33,6 +33,7 @@ _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _GROUP_RE = re.compile(r"^(fig\d+)_")
 _CLAIM_KEYS = ("id", "figure", "statement", "passed", "evidence", "margin")
 _DISCREPANCY_KEYS = ("topic", "paper", "ours", "comment")
+_MAX_COLUMNS = 16  # a figure's metrics table with more columns is shown transposed
 
 _CSS = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2em auto;
@@ -66,6 +67,11 @@ def to_jsonable(obj: Any) -> Any:
     that is NaN or infinite becomes ``None`` (JSON ``null``), because JSON has no NaN
     or infinity and Python's ``json`` would otherwise write the invalid tokens ``NaN``
     and ``Infinity``. Any other type raises ``TypeError``.
+
+    Parameters
+    ----------
+    obj : object
+        Nested mappings, sequences, numpy arrays and scalars, paths, numbers, strings.
     """
     if obj is None or isinstance(obj, (bool, str)):
         return obj
@@ -87,24 +93,6 @@ def to_jsonable(obj: Any) -> Any:
     raise TypeError(f"cannot convert {type(obj).__name__} {obj!r} to JSON")
 
 
-def _atomic_write(path: str | os.PathLike[str], data: str) -> None:
-    dest = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, dest)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
 def write_metrics_json(path: str | os.PathLike[str], payload: Any) -> None:
     """Write ``payload`` as strict JSON (UTF-8, indented, keys in insertion order), atomically.
 
@@ -123,7 +111,7 @@ def write_metrics_json(path: str | os.PathLike[str], payload: Any) -> None:
     The output is valid for any strict JSON parser.
     """
     text = json.dumps(to_jsonable(payload), indent=2, allow_nan=False, ensure_ascii=False)
-    _atomic_write(path, text + "\n")
+    atomic_write(path, text + "\n")
 
 
 # --- HTML ------------------------------------------------------------------------------
@@ -188,6 +176,28 @@ def _group_cases(cases: Mapping[str, Mapping[str, Any]]) -> dict[str, list[str]]
     return {g: groups[g] for g in sorted(groups, key=order)}
 
 
+def _cell(case: Mapping[str, Any], metric: str) -> str:
+    return _num_td(case[metric]) if metric in case else "<td></td>"
+
+
+def _grid(
+    corner: str,
+    rows: Sequence[str],
+    columns: Sequence[str],
+    cell: Callable[[str, str], str],
+    column_class: str,
+) -> str:
+    """A table: a header row of ``columns``, then per row its name and ``cell(row, column)``."""
+    cls = f' class="{column_class}"' if column_class else ""
+    head = "".join(f"<th{cls}>{_e(c)}</th>" for c in columns)
+    body = "".join(
+        f'<tr><td class="mono">{_e(r)}</td>' + "".join(cell(r, c) for c in columns) + "</tr>"
+        for r in rows
+    )
+    head = f"<thead><tr><th>{_e(corner)}</th>{head}</tr></thead>"
+    return f"<table>{head}<tbody>{body}</tbody></table>"
+
+
 def _cases_html(cases: Mapping[str, Mapping[str, Any]]) -> str:
     if not cases:
         return "<p>No cases.</p>"
@@ -200,15 +210,10 @@ def _cases_html(cases: Mapping[str, Mapping[str, Any]]) -> str:
             columns.extend(c for c in cases[k] if c not in columns)
         title = f"Fig. {group[3:]}" if group != "other" else "Other cases"
         out.append(f'<h3 id="metrics-{_e(group)}">{_e(title)}</h3>')
-        out.append("<table><thead><tr><th>case</th>")
-        out.extend(f"<th>{_e(c)}</th>" for c in columns)
-        out.append("</tr></thead><tbody>")
-        for k in keys:
-            out.append(f'<tr><td class="mono">{_e(k)}</td>')
-            for c in columns:
-                out.append(_num_td(cases[k][c]) if c in cases[k] else "<td></td>")
-            out.append("</tr>")
-        out.append("</tbody></table>")
+        if len(columns) > _MAX_COLUMNS:  # too wide for a page: one row per metric
+            out.append(_grid("metric", columns, keys, lambda c, k: _cell(cases[k], c), "mono"))
+        else:
+            out.append(_grid("case", keys, columns, lambda k, c: _cell(cases[k], c), ""))
     return "\n".join(out)
 
 
@@ -327,7 +332,8 @@ def render_html(
         Metrics per simulated or experimental case. Cases whose key starts with
         ``figNN_`` are grouped into one table per figure (ordered by NN); others go
         to a final "Other cases" table. Columns are the union of metric names in
-        order of first appearance; a missing metric is an empty cell, NaN is "NaN".
+        order of first appearance (a table of more than 16 columns is transposed:
+        one row per metric); a missing metric is an empty cell, NaN is "NaN".
     claims : list of dict
         Checked claims of the paper, each with keys ``id``, ``figure`` (linked when it
         equals a figure id), ``statement``, ``passed`` (bool), ``evidence`` (text with
@@ -379,4 +385,4 @@ def render_html(
         f"<title>{_e(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
         f"<h1>{_e(title)}</h1>\n<nav><ul>{toc}</ul></nav>\n{body}\n</body>\n</html>\n"
     )
-    _atomic_write(path, page)
+    atomic_write(path, page)

@@ -1,7 +1,7 @@
 """``twoinertia list``, ``run`` and ``reproduce``, in process and once as a subprocess.
 
 References: the case registry `twoinertia.scenarios.CASES` (names, defaults),
-the trace length ``duration / dt``, the claims of `twoinertia.reproduce` (the
+the trace length ``duration / dt``, the claims of `twoinertia.scenarios` (the
 paper's sigmoid preset fails its tuning-rule claim: tangent intercept 23.7 mrad
 against eps = 6 mrad, see the README), and the PNG signature.
 """

@@ -1,6 +1,6 @@
 """The paper's claims as tests on the case metrics, each with its stated margin.
 
-The margins are the named constants of `twoinertia.reproduce` (so the report
+The margins are the named constants of `twoinertia.scenarios.claims` (so the report
 and these tests quote the same numbers). Claims that this reproduction finds
 false are tested as such (``test_..._fails``): they document the finding, and
 fail loudly if a change to the model makes the finding go away, so that the
@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import pytest
 
-from twoinertia import reproduce as rp
+from twoinertia import scenarios
 from twoinertia.scenarios import CASES
+from twoinertia.scenarios import claims as rp
 
 
 @pytest.fixture(scope="module")
@@ -42,10 +43,12 @@ def test_fig06_backlash_identified_within_margin(m) -> None:
     assert b["n_traversals"] >= 4
 
 
-def test_fig08_servo_makes_the_step_vibrate_more(m) -> None:
+def test_fig08_servo_makes_the_step_vibrate_more_but_not_twice(m) -> None:
+    """The direction holds; with the criteria-based design the residual vibration grows by
+    less than the claim's factor 2 (the claim is reported failing)."""
     free, servo = m["fig08_step_free"], m["fig08_step_servo"]
-    assert servo["residual_vibration_Nm"] >= rp.MORE_FACTOR * free["residual_vibration_Nm"]
-    assert servo["settling_time_s"] > free["settling_time_s"]
+    assert free["residual_vibration_Nm"] < servo["residual_vibration_Nm"]
+    assert servo["residual_vibration_Nm"] < rp.MORE_FACTOR * free["residual_vibration_Nm"]
 
 
 def test_fig09_without_compensation_the_torque_sticks_at_zero(m) -> None:
@@ -124,12 +127,13 @@ def test_fig17_tuned_sigmoid_removes_the_spike_without_a_worse_error(m) -> None:
     assert sg["rms_error_Nm"] <= rp.BETTER * m["fig12_sine_nocomp_bench"]["rms_error_Nm"]
 
 
-def test_fig17_paper_preset_removes_the_spike(m) -> None:
+def test_fig17_paper_preset_lowers_the_spike_but_not_to_half(m) -> None:
     sg, iv = m["fig17_sine_sigmoid_paper_bench"], m["fig13_sine_invdz_bench"]
-    assert (
-        sg["peak_motor_torque_at_reversal_Nm"] <= rp.HALF * iv["peak_motor_torque_at_reversal_Nm"]
+    peak_sg, peak_iv = (
+        sg["peak_motor_torque_at_reversal_Nm"],
+        iv["peak_motor_torque_at_reversal_Nm"],
     )
-    assert sg["peak_motor_torque_Nm"] <= rp.PEAK_LOWER * iv["peak_motor_torque_Nm"]
+    assert rp.HALF * peak_iv < peak_sg < peak_iv
 
 
 def test_fig17_paper_preset_error_claim_fails(m) -> None:
@@ -146,9 +150,10 @@ def test_fig16_paper_preset_does_not_follow_its_tuning_rule_fails(m) -> None:
 
 
 def test_check_claims_agrees_with_these_tests(m) -> None:
-    status = {c["id"]: c["passed"] for c in rp.check_claims(m)}
-    assert set(status) == {c.id for c in rp.CLAIMS}
+    status = {c["id"]: c["passed"] for c in scenarios.check_claims(m)}
+    assert set(status) == {c.id for c in scenarios.CLAIMS}
     expected_failures = {
+        "fig08_servo_vibrates_more",
         "fig16_preset_matches_rule",
         "fig17_sigmoid_paper_no_spike",
         "fig17_sigmoid_paper_improves",

@@ -99,9 +99,9 @@ def run_run(args: argparse.Namespace) -> int:
     if out is not None:
         _write_csv(out, result.table())
     if plot is not None:
-        from twoinertia.plots import plot_case
+        from twoinertia.plots import plot_case, save_png
 
-        plot_case(result, plot)
+        save_png(plot_case(result), plot)
     if args.json:
         payload: dict[str, Any] = {
             "case": result.name,
