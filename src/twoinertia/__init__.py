@@ -23,7 +23,7 @@ name                    what
 `RealTimeController`    one sample at a time, for deployment
 `run_bench`             the simulated Section V bench (`BenchConfig`)
 `read_log`, ...         identification: `estimate_frf`, `fit_two_inertia`,
-                        `identify_backlash`
+                        `identify_backlash`, `identify_bench`
 `TwoInertiaError`       base of every error raised on purpose (and its kinds)
 ======================  ==============================================================
 """
@@ -61,6 +61,7 @@ _EXPORTS: dict[str, str] = {
     "estimate_frf": "twoinertia.ident",
     "fit_two_inertia": "twoinertia.ident",
     "identify_backlash": "twoinertia.ident",
+    "identify_bench": "twoinertia.ident.bench",
     "TwoInertiaError": "twoinertia.errors",
     "ParameterError": "twoinertia.errors",
     "LogError": "twoinertia.errors",
@@ -92,6 +93,7 @@ __all__ = [
     "estimate_frf",
     "fit_two_inertia",
     "identify_backlash",
+    "identify_bench",
     "load_params",
     "loop_report",
     "read_log",
@@ -131,6 +133,7 @@ if TYPE_CHECKING:  # pragma: no cover
         identify_backlash,
         read_log,
     )
+    from twoinertia.ident.bench import identify_bench
     from twoinertia.params import PlantParams, load_params, save_params
     from twoinertia.realtime import RealTimeController
     from twoinertia.sensors import SensorConfig, VelocityEstimator

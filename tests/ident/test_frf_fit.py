@@ -226,3 +226,28 @@ def test_incomplete_initial_values_are_rejected(random_log):
     frf = estimate_frf(random_log, nperseg=NPERSEG)
     with pytest.raises(ValueError, match=r"initial lacks \['D_L'\]"):
         fit_two_inertia(frf, initial={k: v for k, v in TRUE.items() if k != "D_L"})
+
+
+def test_frf_and_fit_convert_to_python_control() -> None:
+    """FRF.to_control is control.frd of the measured H; FitResult.to_control evaluates the fit.
+
+    Reference: the arrays themselves and FitResult.response (the fit's own model).
+    """
+    import control
+
+    rng = np.random.default_rng(11)
+    u = TORQUE * rng.standard_normal(N)
+    frf = estimate_frf(_simulate(u, rng), nperseg=NPERSEG)
+    frd = frf.to_control()
+    assert isinstance(frd, control.FrequencyResponseData)
+    np.testing.assert_allclose(frd.omega, 2 * np.pi * frf.f)
+    np.testing.assert_allclose(np.asarray(frd.complex)[1, 0], frf.H_L)
+    assert list(frd.output_labels) == ["theta_M", "theta_L", "dtheta"]
+    fit = fit_two_inertia(frf)
+    sys_ = fit.to_control()
+    assert sys_.dt == frf.dt
+    f = frf.f[(frf.f > 5.0) & (frf.f < 300.0)]
+    H = np.asarray(control.frequency_response(sys_, 2 * np.pi * f).complex)
+    H_M, H_L = fit.response(f)
+    np.testing.assert_allclose(H[0, 0], H_M, rtol=1e-9)
+    np.testing.assert_allclose(H[1, 0], H_L, rtol=1e-9)

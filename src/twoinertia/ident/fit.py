@@ -195,6 +195,24 @@ class FitResult:
             f, self.J_M, self.J_L, self.K, self.D_M, self.D_L, T_d=self.T_d or 0.0, dt=self.dt
         )
 
+    def to_control(self) -> Any:
+        """The fitted plant as a python-control system (`twoinertia.model`).
+
+        Returns
+        -------
+        control.StateSpace
+            Discrete at the fit's ``dt`` (the zero-order-hold model the fit
+            used) or continuous if the fit was continuous; input ``T_M``,
+            outputs ``theta_M``, ``theta_L`` [rad]. A fitted delay is not included.
+        """
+        from twoinertia import model
+
+        p = self.to_params(eps=0.0)
+        outputs = ("theta_M", "theta_L")
+        if self.dt is None:
+            return model.state_space(p, outputs=outputs)
+        return model.discretize(p, self.dt, outputs=outputs)
+
     def to_dict(self) -> dict[str, Any]:
         """SI floats for JSON: parameters, ``std_<name>``, frequencies, residual, notes."""
         out: dict[str, Any] = {k: float(getattr(self, k)) for k in _NAMES}

@@ -137,6 +137,26 @@ class FRF:
             )
         return float(self.f[idx[0]]), float(self.f[idx[-1] + 2])
 
+    def to_control(self) -> Any:
+        """The measured responses as a python-control ``FrequencyResponseData``.
+
+        Returns
+        -------
+        control.FrequencyResponseData
+            Input ``tau_M``, outputs ``theta_M``, ``theta_L``, ``dtheta``
+            [rad/(N m)], at ``2 pi f`` [rad/s].
+        """
+        import control
+
+        H = np.stack([self.H_M, self.H_L, self.H_tors])[:, None, :]
+        return control.frd(
+            H,
+            2.0 * np.pi * self.f,
+            inputs=["tau_M"],
+            outputs=["theta_M", "theta_L", "dtheta"],
+            name="measured",
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """Plain lists (complex as magnitude [rad/(N m)] and phase [rad]) for JSON."""
         out: dict[str, Any] = {"f": self.f.tolist(), "dt": self.dt, "method": self.method}
