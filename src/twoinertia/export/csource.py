@@ -29,13 +29,17 @@ __all__ = ["c_double", "c_array", "render", "template_text", "write_sources"]
 _WIDTH = 96  # wrap array rows at this many columns
 
 
-def c_double(x: float) -> str:
-    """The C99 literal of the finite double ``x`` that reads back bit for bit.
+def c_double(x: float, *, allow_infinite: bool = False) -> str:
+    """The C99 literal of the double ``x`` that reads back bit for bit.
 
     Parameters
     ----------
     x : float
-        A finite number.
+        A finite number (or, with ``allow_infinite``, +-inf).
+    allow_infinite : bool
+        Write +-inf as ``HUGE_VAL`` / ``-HUGE_VAL`` (C99 ``<math.h>``: the
+        double infinity under IEEE arithmetic), e.g. an absent limit. NaN is
+        always refused.
 
     Returns
     -------
@@ -43,6 +47,8 @@ def c_double(x: float) -> str:
         E.g. ``"0.5"``, ``"-1e-05"``, ``"-0.0"`` (always with a ``.`` or an exponent).
     """
     v = float(x)
+    if allow_infinite and math.isinf(v):
+        return "HUGE_VAL" if v > 0.0 else "-HUGE_VAL"
     if not math.isfinite(v):
         raise ParameterError(f"cannot write {v!r} as a C constant: the tables must be finite")
     return repr(v)
