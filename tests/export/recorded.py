@@ -27,10 +27,11 @@ import numpy as np
 
 from twoinertia.bench import BenchConfig
 from twoinertia.controller import ControllerDesign, controller_step
+from twoinertia.engine import Trace
 from twoinertia.params import PlantParams
 from twoinertia.realtime import rt_step
 from twoinertia.scenarios import CASES
-from twoinertia.scenarios.base import base_design, ideal_design
+from twoinertia.scenarios.base import base_design, ideal_design, plant_with_eps
 from twoinertia.sensors import quantize_angles
 
 PLANT = PlantParams()  # Table I, eps = 6 mrad: the cases' nominal plant
@@ -43,6 +44,7 @@ class Recording:
 
     ``angles``: the controller saw the encoder readings ``theta_M``, ``theta_L``
     (and estimated the velocities); otherwise the velocities ``omega_M``, ``omega_L``.
+    ``trace``: the case's closed-loop run (None for a variant) on the true ``plant``.
     """
 
     name: str
@@ -55,6 +57,8 @@ class Recording:
     T_ref: np.ndarray
     T_Lm: np.ndarray
     T_M_cmd: np.ndarray = field(repr=False)
+    trace: Trace | None = field(default=None, repr=False, compare=False)
+    plant: PlantParams = PLANT
 
     @property
     def n(self) -> int:
@@ -62,7 +66,7 @@ class Recording:
 
     def with_design(self, name: str, **changes: Any) -> Recording:
         """The same inputs for a changed design (a variant: not closed-loop consistent)."""
-        return replace(self, name=name, design=self.design.replace(**changes))
+        return replace(self, name=name, design=self.design.replace(**changes), trace=None)
 
 
 @dataclass(frozen=True)
@@ -84,7 +88,7 @@ def _design_of(name: str, settings: dict[str, Any]) -> ControllerDesign:
     return ideal_design(PLANT, d)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def record(name: str, **overrides: Any) -> Recording:
     """Run the case ``name`` (with setting ``overrides``) and record its controller inputs.
 
@@ -99,8 +103,9 @@ def record(name: str, **overrides: Any) -> Recording:
     tr = res.trace
     design = _design_of(name, res.settings)
     bench = name.endswith("_bench")
+    changed = ",".join(f"{k}={v}" for k, v in overrides.items())
     rec = Recording(
-        name=name if not overrides else f"{name}[{','.join(f'{k}={v}' for k, v in overrides.items())}]",
+        name=f"{name}[{changed}]" if changed else name,
         design=design,
         angles=bench,
         omega_M=tr.omega_M,
@@ -110,6 +115,8 @@ def record(name: str, **overrides: Any) -> Recording:
         T_ref=tr.extra["T_ref"],
         T_Lm=tr.T_Lm,
         T_M_cmd=tr.extra["T_M_cmd"],
+        trace=tr,
+        plant=plant_with_eps(PLANT, res.settings["eps_mrad"]),
     )
     # The rebuilt design on the recorded inputs commands what the case's controller did.
     np.testing.assert_array_equal(python_run(rec).T_M, rec.T_M_cmd, err_msg=rec.name)

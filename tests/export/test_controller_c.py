@@ -106,7 +106,7 @@ def _nan_inputs() -> Recording:
     rec = record("fig09_sine_invdz")
     omega_M = rec.omega_M.copy()
     omega_M[1500] = math.nan
-    return replace(rec, name="fig09_nan_omega_M", omega_M=omega_M)
+    return replace(rec, name="fig09_nan_omega_M", omega_M=omega_M, trace=None)
 
 
 def _fig09(name: str, **changes: Any) -> Callable[[], Recording]:

@@ -88,9 +88,7 @@ PORTED_STATE = (
 _OPTIONS = ("ff_on", "fb_on", "ltc", "T_max", "delay")
 # twoinertia.sensors.sense's state: [started, theta_M prev, theta_L prev, G on theta_M (2),
 # G on theta_L (2)] (sensors.py indexes it by hand; its size is checked below).
-_VELOCITY_STATE = Layout(
-    [("started", 1), ("theta_M", 1), ("theta_L", 1), ("G_M", 2), ("G_L", 2)]
-)
+_VELOCITY_STATE = Layout([("started", 1), ("theta_M", 1), ("theta_L", 1), ("G_M", 2), ("G_L", 2)])
 
 
 def _c_name(name: str) -> str:
@@ -317,4 +315,3 @@ def write_controller_c(design: ControllerDesign, out_dir: str | os.PathLike[str]
         The header and the source file.
     """
     return write_sources(controller_c_sources(design), out_dir)
-

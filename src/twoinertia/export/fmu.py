@@ -61,6 +61,8 @@ FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 # Project unit spelling -> (FMI unit name, SI base-unit exponents).
 FMI_UNITS: dict[str, tuple[str, dict[str, int]]] = {
     "s": ("s", {"s": 1}),
+    "Hz": ("Hz", {"s": -1}),
+    "1/rad": ("1/rad", {"rad": -1}),
     "rad": ("rad", {"rad": 1}),
     "rad/s": ("rad/s", {"s": -1, "rad": 1}),
     "N m": ("N.m", {"kg": 1, "m": 2, "s": -2}),

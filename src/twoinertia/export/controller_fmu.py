@@ -1,0 +1,211 @@
+"""The Fig. 7 controller as an FMI 2.0 co-simulation FMU.
+
+Built with the generic builder (`twoinertia.export.fmu`) from the controller's
+C source (`twoinertia.export.controller_c`). Inputs, set at each communication
+point ``t_k`` (held over the step):
+
+* ``omega_M``, ``omega_L`` [rad/s] when the design's velocity estimator is
+  ``'ideal'`` (the velocities are measured), else the encoder readings
+  ``theta_M``, ``theta_L`` [rad], from which the FMU estimates them with the
+  design's estimator (as `twoinertia.realtime.RealTimeController`);
+* ``T_ref`` [N m]: the joint-torque reference (JTC) or the load-side torque
+  reference (LTC);
+* ``T_Lm`` [N m]: the load-side motor torque applied from ``t_k`` on.
+
+Outputs: ``T_M`` [N m], the motor-torque command for ``[t_k, t_{k+1})``, and
+the internal signals of the sample (``T_s_hat``, ``d_L_hat``, ``d_M_hat``,
+``omega_M_ref``, ``dw_ff``, ``dw_fb``, ``T_s_ref``; ``omega_M_hat``,
+``omega_L_hat`` with an estimator). The outputs depend directly on the inputs
+of the same communication point (feedthrough, declared in the model
+structure): a master reads the plant at ``t_k``, sets the controller's inputs,
+reads ``T_M``, sets it on the plant and steps both, which is the timing
+convention of `twoinertia.plant`. A design aligned for a one-sample
+computation delay (``ControllerDesign.delay``) assumes the master applies
+``T_M`` one step later.
+
+Every setting is fixed at export: the numeric ones appear as structural
+parameters (their values as start values, any other value refused), the
+rest (mode, compensation, switches, estimator) in the model description; the
+communication step is the design's ``dt``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+from twoinertia import __version__
+from twoinertia.controller import OUT, ControllerDesign
+from twoinertia.errors import ParameterError
+
+from .controller_c import controller_c_sources
+from .csource import render
+from .fmu import FmuModel, FmuVariable, build_fmu
+
+__all__ = ["CONTROLLER_FMU_ID", "build_controller_fmu", "controller_fmu_model"]
+
+CONTROLLER_FMU_ID = "twoinertia_controller"
+_ADAPTER = "twoinertia_controller_fmu"
+_SIGNALS = {
+    "T_s_hat": ("N m", "RFOB joint-torque estimate"),
+    "d_L_hat": ("N m", "LDOB load-disturbance estimate"),
+    "d_M_hat": ("N m", "DOB drive-side disturbance estimate"),
+    "omega_M_ref": ("rad/s", "motor-velocity reference omega_M* of eq. (3)"),
+    "dw_ff": ("rad/s", "torsional-velocity feed-forward (compensated, pseudo-differentiated)"),
+    "dw_fb": ("rad/s", "torsional-velocity feedback of the torque PI"),
+    "T_s_ref": ("N m", "joint-torque reference T_s* (T_ref, plus d_L_hat in LTC)"),
+}
+# Numeric settings shown as structural parameters: (field, unit, text).
+_PARAMETERS = (
+    ("dt", "s", "sampling period (= the communication step)"),
+    ("f_vel_Hz", "Hz", "drive-side velocity bandwidth"),
+    ("f_dob_Hz", "Hz", "DOB cutoff"),
+    ("f_rfob_Hz", "Hz", "RFOB cutoff"),
+    ("f_ldob_Hz", "Hz", "LDOB cutoff"),
+    ("f_ff_Hz", "Hz", "velocity feed-forward Q_FF cutoff"),
+    ("f_pd_Hz", "Hz", "FF pseudo-differential cutoff"),
+    ("f_torque_Hz", "Hz", "torque PI closed-loop poles"),
+    ("torque_zeta", "", "torque PI damping ratio"),
+    ("K_sig", "rad", "sigmoid gain (eq. 4)"),
+    ("a", "1/rad", "sigmoid steepness (eq. 4)"),
+    ("T_max", "N m", "motor torque limit"),
+)
+_NOMINAL = (
+    ("J_Mn", "J_M", "kg m^2", "nominal motor-side inertia"),
+    ("J_Ln", "J_L", "kg m^2", "nominal load-side inertia"),
+    ("D_Mn", "D_M", "N m s/rad", "nominal motor-side viscous friction"),
+    ("D_Ln", "D_L", "N m s/rad", "nominal load-side viscous friction"),
+    ("K_n", "K", "N m/rad", "nominal torsional stiffness"),
+    ("eps_n", "eps", "rad", "nominal dead-zone half-width"),
+)
+_STRUCTURAL = "structural: baked into the coefficients at export"
+
+
+def _describe(design: ControllerDesign) -> str:
+    comp = {"none": "no compensation", "inverse_dead_zone": "inverse dead zone"}.get(
+        design.compensation, "sigmoid-smoothed inverse (eq. 5)"
+    )
+    velocity = (
+        "velocity inputs"
+        if design.velocity.method == "ideal"
+        else f"encoder-angle inputs ({design.velocity.method} velocity estimator)"
+    )
+    delay = "aligned for a one-sample computation delay" if design.delay else "no delay"
+    return (
+        "Joint-torque controller of Fig. 7 (Yamada, Fujimoto, Terada, ISIE 2016): "
+        f"{design.mode.upper()}, {comp}, {delay}, {velocity}, dt = {design.dt!r} s"
+    )
+
+
+def controller_fmu_model(design: ControllerDesign) -> FmuModel:
+    """The controller FMU's description for `build_fmu`: variables, sources, step ``dt``.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The controller (baked in).
+
+    Returns
+    -------
+    FmuModel
+        Ready for `twoinertia.export.fmu.build_fmu`.
+    """
+    if not isinstance(design, ControllerDesign):
+        raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
+    sources = controller_c_sources(design)
+    angles = design.velocity.method != "ideal"
+    if angles:
+        measured = (
+            FmuVariable("theta_M", "input", "rad", "motor-side encoder reading at t_k"),
+            FmuVariable("theta_L", "input", "rad", "load-side encoder reading at t_k"),
+        )
+        call = "twoinertia_controller_step_angles(&model->coef, state, r[FMU_VR_theta_M], "
+        call += "r[FMU_VR_theta_L], r[FMU_VR_T_ref], r[FMU_VR_T_Lm])"
+    else:
+        measured = (
+            FmuVariable("omega_M", "input", "rad/s", "motor-side velocity at t_k"),
+            FmuVariable("omega_L", "input", "rad/s", "load-side velocity at t_k"),
+        )
+        call = "twoinertia_controller_step(&model->coef, state, r[FMU_VR_omega_M], "
+        call += "r[FMU_VR_omega_L], r[FMU_VR_T_ref], r[FMU_VR_T_Lm])"
+    inputs = (
+        *measured,
+        FmuVariable("T_ref", "input", "N m", "torque reference at t_k (T_s* in JTC, T_L* in LTC)"),
+        FmuVariable("T_Lm", "input", "N m", "load-side motor torque applied from t_k on"),
+    )
+    names = tuple(v.name for v in inputs)
+
+    def output(name: str, unit: str, text: str) -> FmuVariable:
+        return FmuVariable(name, "output", unit, text, variability="discrete", depends_on=names)
+
+    outputs = [output("T_M", "N m", "motor-torque command for [t_k, t_k + dt)")]
+    if set(OUT) != set(_SIGNALS):
+        raise ParameterError(f"the controller's signals {sorted(OUT)} changed; update _SIGNALS")
+    outputs += [output(name, *_SIGNALS[name]) for name in OUT]
+    lines = [
+        f"    r[FMU_VR_{name}] = s[TWOINERTIA_CONTROLLER_STATE_{name.upper()}];" for name in OUT
+    ]
+    if angles:
+        for side in ("M", "L"):
+            outputs.append(output(f"omega_{side}_hat", "rad/s", f"estimated omega_{side} at t_k"))
+            lines.append(f"    r[FMU_VR_omega_{side}_hat] = next.omega_{side}_hat;")
+    parameters = [
+        FmuVariable(
+            name,
+            "parameter",
+            unit,
+            f"{text} ({_STRUCTURAL})",
+            start=float(getattr(design, name)),
+            variability="fixed",
+            structural=True,
+        )
+        for name, unit, text in _PARAMETERS
+        if math.isfinite(getattr(design, name))  # T_max = inf: no limit, no parameter
+    ]
+    parameters += [
+        FmuVariable(
+            name,
+            "parameter",
+            unit,
+            f"{text} ({_STRUCTURAL})",
+            start=float(getattr(design.nominal, field)),
+            variability="fixed",
+            structural=True,
+        )
+        for name, field, unit, text in _NOMINAL
+    ]
+    sources[_ADAPTER + ".h"] = render(_ADAPTER + ".h", version=__version__)
+    sources[_ADAPTER + ".c"] = render(
+        _ADAPTER + ".c",
+        version=__version__,
+        inputs=", ".join(names),
+        step_call=call,
+        signal_outputs="\n".join(lines),
+    )
+    return FmuModel(
+        model_identifier=CONTROLLER_FMU_ID,
+        description=_describe(design),
+        variables=(*inputs, *outputs, *parameters),
+        sources=sources,
+        adapter_header=_ADAPTER + ".h",
+        step_size=design.dt,
+    )
+
+
+def build_controller_fmu(design: ControllerDesign, out: str | os.PathLike[str]) -> Path:
+    """Build the controller FMU (`controller_fmu_model`) and write it to ``out``.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The controller.
+    out : str or PathLike
+        The ``.fmu`` file (written atomically).
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
+    return build_fmu(controller_fmu_model(design), out)
