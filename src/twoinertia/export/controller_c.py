@@ -13,7 +13,14 @@ the encoder angles with the design's `VelocityEstimator` coefficients.
 The C step implements the blocks named in `PORTED_COEF` and `PORTED_STATE`; a
 design whose layouts have other parts (a block added to the Python step)
 is refused until the C template implements it, so the C code can never
-silently lag behind the Python controller.
+silently lag behind the Python controller. Porting a block is a small
+addition: its kernel as a ``static`` function in
+``templates/twoinertia_controller.c`` (the Python kernel's operations in the
+same order), one call in ``twoinertia_controller_step`` at the place the
+Python step calls it, and its names here (`PORTED_COEF` with a line of text,
+`PORTED_STATE`); its offsets (``C_<NAME>``, ``S_<NAME>``) are emitted from the
+layouts without further change, and the equality tests on recorded inputs
+(tests/export/test_controller_c.py) then cover it.
 """
 
 from __future__ import annotations
