@@ -94,6 +94,9 @@ def page(tmp_path: Path) -> Path:
                 "passed": True,
                 "evidence": "0.12 N m vs 0.45 N m",
                 "margin": "x3.7",
+                "stand_ins": [
+                    {"what": "no compensation", "passed": False, "evidence": "0.45 vs 0.45"}
+                ],
             },
             {
                 "id": "C2",
@@ -102,6 +105,7 @@ def page(tmp_path: Path) -> Path:
                 "passed": np.bool_(False),
                 "evidence": "overshoot 30 % > 20 %",
                 "margin": "-10 %",
+                "stand_ins": [{"what": "the reference " + EVIL, "passed": True, "evidence": "e"}],
             },
         ],
         figures=figs,
@@ -185,8 +189,14 @@ def test_claims_show_pass_and_fail_badges(page: Path) -> None:
     p = _parse(page)
     assert p.badges == ["PASS", "FAIL"]
     text = page.read_text(encoding="utf-8")
-    assert "1 of 2 claims pass." in text
+    assert "1 of 2 claims pass; 1 claim(s) also pass with a stand-in." in text
     assert "0.12 N m vs 0.45 N m" in text and "x3.7" in text
+    # Each stand-in with its verdict; the one that passes is flagged, its text escaped.
+    assert (
+        '<li title="0.45 vs 0.45"><span class="standin fails">fails</span> no compensation' in text
+    )
+    assert '<span class="standin passes">PASSES</span>' in text
+    assert "the reference &lt;script&gt;" in text
     assert '<a href="#fig9a">fig9a</a>' in text
 
 
@@ -215,6 +225,15 @@ def test_render_html_rejects_bad_input_and_writes_nothing(tmp_path: Path) -> Non
                 dict.fromkeys(["id", "figure", "statement", "evidence", "margin"], "x")
                 | {"passed": "yes"}
             ],
+            **base,
+        )
+    claim = dict.fromkeys(["id", "figure", "statement", "evidence", "margin"], "x")
+    with pytest.raises(ParameterError, match=r"stand_ins.*list"):
+        render_html(out, claims=[claim | {"passed": True, "stand_ins": "none"}], **base)
+    with pytest.raises(ParameterError, match=r"stand_ins'\]\[0\] lacks the key\(s\) evidence"):
+        render_html(
+            out,
+            claims=[claim | {"passed": True, "stand_ins": [{"what": "w", "passed": True}]}],
             **base,
         )
     not_png = tmp_path / "x.png"

@@ -49,6 +49,10 @@ td.num { text-align: right; font-variant-numeric: tabular-nums; font-family: mon
 .pass { background: #1a7f37; }
 .fail { background: #c62828; }
 .summary { font-size: 1.1em; font-weight: bold; }
+.standin { font-weight: bold; }
+.standin.fails { color: #1a7f37; }
+.standin.passes { color: #c62828; }
+td ul { margin: 0; padding-left: 1.1em; }
 figure { margin: 1.5em 0; }
 figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-style: italic; margin-top: .3em; }
@@ -225,6 +229,24 @@ def _require(kind: str, i: int, item: Any, keys: Sequence[str]) -> None:
         raise ParameterError(f"{kind}[{i}] lacks the key(s) {', '.join(missing)}")
 
 
+def _stand_ins_html(i: int, stand_ins: Any) -> tuple[str, int]:
+    """The stand-in cell of claim ``i`` and how many of its stand-ins pass (none should)."""
+    if not isinstance(stand_ins, Sequence) or isinstance(stand_ins, str):
+        raise ParameterError(f"claims[{i}]['stand_ins'] must be a list, got {stand_ins!r}")
+    items, n_pass = [], 0
+    for j, s in enumerate(stand_ins):
+        _require(f"claims[{i}]['stand_ins']", j, s, ("what", "passed", "evidence"))
+        passed = bool(s["passed"])
+        n_pass += passed
+        verdict = (
+            '<span class="standin passes">PASSES</span> (the claim cannot tell it from nothing)'
+            if passed
+            else '<span class="standin fails">fails</span>'
+        )
+        items.append(f'<li title="{_e(s["evidence"])}">{verdict} {_e(s["what"])}</li>')
+    return (f"<ul>{''.join(items)}</ul>" if items else "none"), n_pass
+
+
 def _claims_html(claims: Sequence[Mapping[str, Any]], figure_ids: set[str]) -> str:
     if not claims:
         return "<p>No claims checked.</p>"
@@ -233,25 +255,42 @@ def _claims_html(claims: Sequence[Mapping[str, Any]], figure_ids: set[str]) -> s
         if not isinstance(c["passed"], (bool, np.bool_)):
             raise ParameterError(f"claims[{i}]['passed'] must be a bool, got {c['passed']!r}")
     n_pass = sum(bool(c["passed"]) for c in claims)
-    out = [
-        f'<p class="summary" id="claims-summary">{n_pass} of {len(claims)} claims pass.</p>',
-        "<table><thead><tr><th>result</th><th>id</th><th>figure</th><th>claim</th>"
-        "<th>evidence</th><th>margin</th></tr></thead><tbody>",
-    ]
-    for c in claims:
+    rows, toothless = [], 0
+    for i, c in enumerate(claims):
         ok = bool(c["passed"])
         badge = (
             '<span class="badge pass">PASS</span>' if ok else '<span class="badge fail">FAIL</span>'
         )
         fig = str(c["figure"])
         fig_html = f'<a href="#{_e(fig)}">{_e(fig)}</a>' if fig in figure_ids else _e(fig)
-        out.append(
+        stand_ins, n_stand_in_pass = _stand_ins_html(i, c.get("stand_ins", ()))
+        toothless += n_stand_in_pass > 0
+        rows.append(
             f'<tr class="claim {"pass" if ok else "fail"}-row"><td>{badge}</td>'
             f'<td class="mono">{_e(c["id"])}</td><td>{fig_html}</td><td>{_e(c["statement"])}</td>'
-            f'<td class="mono">{_e(c["evidence"])}</td><td class="mono">{_e(c["margin"])}</td></tr>'
+            f'<td class="mono">{_e(c["evidence"])}</td><td class="mono">{_e(c["margin"])}</td>'
+            f"<td>{stand_ins}</td></tr>"
         )
-    out.append("</tbody></table>")
-    return "\n".join(out)
+    teeth = (
+        "every stand-in fails its claim"
+        if not toothless
+        else f"{toothless} claim(s) also pass with a stand-in"
+    )
+    return "\n".join(
+        [
+            f'<p class="summary" id="claims-summary">{n_pass} of {len(claims)} claims pass; '
+            f"{teeth}.</p>",
+            "<p>A stand-in replaces what a claim credits by something trivial (the estimate "
+            "by the reference, the LDOB feedback off, no compensation, the other "
+            "compensation), computed by a run; a claim that passes with its stand-in proves "
+            "nothing. The stand-ins' numbers are in metrics.json (hover for them).</p>",
+            "<table><thead><tr><th>result</th><th>id</th><th>figure</th><th>claim</th>"
+            "<th>evidence</th><th>margin</th><th>stand-ins (each must fail)</th></tr></thead>"
+            "<tbody>",
+            *rows,
+            "</tbody></table>",
+        ]
+    )
 
 
 def _discrepancies_html(discrepancies: Sequence[Mapping[str, Any]]) -> str:
@@ -337,7 +376,9 @@ def render_html(
     claims : list of dict
         Checked claims of the paper, each with keys ``id``, ``figure`` (linked when it
         equals a figure id), ``statement``, ``passed`` (bool), ``evidence`` (text with
-        the numbers) and ``margin`` (text). Shown with a PASS or FAIL badge.
+        the numbers) and ``margin`` (text), and optionally ``stand_ins``: a list of
+        dicts with ``what``, ``passed`` (bool; a stand-in must fail) and ``evidence``.
+        Shown with a PASS or FAIL badge.
     figures : list of (caption, png_path, figure_id)
         PNG files embedded as base64 data URIs; ``figure_id`` becomes the HTML id.
     discrepancies : list of dict

@@ -36,8 +36,27 @@ __all__ = ["reproduce"]
 Progress = Callable[[int, int, str], None]
 
 
-def _design_table(params: PlantParams) -> dict[str, tuple[float, str]]:
+_MARGINS = {  # fig07_loops metric -> (row of the design table, unit)
+    "Ms_velocity": ("Ms velocity loop (criterion)", "-"),
+    "Ms_jtc": ("Ms torque loop, JTC (criterion)", "-"),
+    "Ms_ltc": ("Ms torque loop, LTC (criterion)", "-"),
+    "jtc_bench_gain_margin_dB": ("gain margin at T_M, JTC, bench loop", "dB"),
+    "jtc_bench_phase_margin_deg": ("phase margin at T_M, JTC, bench loop", "deg"),
+    "ltc_bench_gain_margin_dB": ("gain margin at T_M, LTC, bench loop", "dB"),
+    "ltc_bench_phase_margin_deg": ("phase margin at T_M, LTC, bench loop", "deg"),
+    "step_overshoot_bench_pct": ("1 N m step overshoot, bench loop", "%"),
+    "step_overshoot_ideal_pct": ("1 N m step overshoot, ideal loop", "%"),
+    "step_settling_bench_s": ("1 N m step settling time (2 %), bench loop", "s"),
+    "step_peak_T_M_bench_Nm": ("1 N m step peak |T_M|, bench loop", "N m"),
+}
+
+
+def _design_table(
+    params: PlantParams, loops: dict[str, float] | None = None
+) -> dict[str, tuple[float, str]]:
+    """The gains, and the design's margins and step when ``fig07_loops`` ran (its metrics)."""
     d = base_design(params)
+    margins = {row: (loops[k], unit) for k, (row, unit) in _MARGINS.items()} if loops else {}
     return {
         "dt": (d.dt, "s"),
         "f_vel_Hz (velocity P bandwidth)": (d.f_vel_Hz, "Hz"),
@@ -50,6 +69,7 @@ def _design_table(params: PlantParams) -> dict[str, tuple[float, str]]:
         "f_torque_Hz (torque PI poles)": (d.f_torque_Hz, "Hz"),
         "torque PI K_p": (d.torque_pi["K_p"], "rad/(N m s)"),
         "torque PI K_i": (d.torque_pi["K_i"], "rad/(N m s^2)"),
+        **margins,
     }
 
 
@@ -151,10 +171,13 @@ def reproduce(
         out / "index.html",
         title="twoinertia: reproduction of Yamada, Fujimoto, Terada (ISIE 2016)",
         params={k: (v, units[k]) for k, v in params.to_dict().items()},
-        design=_design_table(params),
+        design=_design_table(params, metrics.get(LOOPS)),
         cases=metrics,
         claims=[
-            {k: c[k] for k in ("id", "figure", "statement", "passed", "evidence", "margin")}
+            {
+                k: c[k]
+                for k in ("id", "figure", "statement", "passed", "evidence", "margin", "stand_ins")
+            }
             for c in claims
         ],
         figures=fig_entries,

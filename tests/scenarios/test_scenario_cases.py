@@ -45,7 +45,14 @@ STEP_KEYS = (
     "overshoot_pct",
     "rise_time_s",
     "settling_time_s",
+    "transient_rms_error_Nm",
+    "residual_vibration_Nm",
     "peak_motor_torque_Nm",
+)
+ESTIMATION_KEYS = (
+    "rms_estimation_error_Nm",
+    "rms_estimation_error_matched_Nm",
+    "rms_T_ref_error_matched_Nm",
 )
 DIST_KEYS = ("rms_joint_torque_error_Nm", "rms_load_torque_error_Nm")
 
@@ -179,6 +186,62 @@ def test_step_cases_report_step_metrics(name: str) -> None:
     assert r.trace.extra["T_ref"][-1] == pytest.approx(1.0, rel=1e-6)
 
 
+def test_transient_rms_is_the_rms_over_the_first_tenth_of_a_second() -> None:
+    """Reference: the trapezoidal RMS written here with numpy over [t_step, t_step + 0.1 s]."""
+    r = CASES["fig08_step_servo"].run()
+    tr = r.trace
+    t0 = r.settings["t_step_s"]
+    sel = (tr.t >= t0) & (tr.t <= t0 + 0.1)
+    e2 = (tr.T_s - tr.extra["T_ref"])[sel] ** 2
+    t = tr.t[sel]
+    rms = math.sqrt(np.trapezoid(e2, t) / (t[-1] - t[0]))
+    assert r.metrics["transient_rms_error_Nm"] == pytest.approx(rms, rel=1e-12)
+
+
+def test_matched_estimation_error_filters_the_sensor_through_the_rfob_low_pass() -> None:
+    """Reference: scipy.signal's bilinear transform of 1/(s/w + 1) at the RFOB cutoff (50 Hz,
+    not prewarped), applied to the sensor with lfilter."""
+    from scipy.signal import bilinear, lfilter
+
+    r = CASES["fig11_step_bench"].run()
+    tr, d = r.trace, base_design(PlantParams())
+    assert not d.prewarped(d.f_rfob_Hz)
+    w = 2 * math.pi * d.f_rfob_Hz
+    b, a = bilinear([1.0], [1.0 / w, 1.0], fs=1.0 / d.dt)
+    matched = lfilter(b, a, tr.extra["T_s_measured"])
+    for key, est in (
+        ("rms_estimation_error_matched_Nm", tr.extra["T_s_hat"]),
+        ("rms_T_ref_error_matched_Nm", tr.extra["T_ref"]),
+    ):
+        e2 = (est - matched) ** 2
+        rms = math.sqrt(np.trapezoid(e2, tr.t) / (tr.t[-1] - tr.t[0]))
+        assert r.metrics[key] == pytest.approx(rms, rel=1e-9), key
+
+
+def test_ff_only_stand_in_runs_jtc_without_the_torque_feedback() -> None:
+    ff = CASES["fig10_disturbance_jtc_ff_only"]
+    assert ff.defaults["feedback"] is False
+    assert CASES["fig10_disturbance_jtc"].defaults["feedback"] is True
+    a, b = ff.run(), CASES["fig10_disturbance_jtc"].run(feedback=False)
+    np.testing.assert_array_equal(a.trace.T_s, b.trace.T_s)
+    assert "stand-in" in ff.description
+
+
+def test_bandwidth_sweep_keeps_the_design_s_dob_ratio_and_torque_pi() -> None:
+    r = CASES["fig08_bandwidth"].run(n_bandwidths=3, f_vel_min_Hz=40.0, f_vel_max_Hz=80.0)
+    d = base_design(PlantParams())
+    f = r.data["f_vel_Hz"]
+    np.testing.assert_allclose(f, sorted({40.0, 40.0 * 2**0.5, 80.0, d.f_vel_Hz}), rtol=1e-12)
+    assert r.settings["f_dob_over_f_vel"] == pytest.approx(d.f_dob_Hz / d.f_vel_Hz)
+    assert r.settings["f_torque_Hz"] == d.f_torque_Hz
+    for q in ("overshoot", "transient_rms", "settling"):
+        assert r.data[f"{q}_free"].shape == r.data[f"{q}_servo"].shape == f.shape
+    # A run of the sweep is the fig08 case at that bandwidth (ideal loop, same reference).
+    one = CASES["fig08_step_free"].run(duration_s=0.3)
+    i = int(np.argmin(abs(f - d.f_vel_Hz)))
+    assert r.data["overshoot_free"][i] == pytest.approx(one.metrics["overshoot_pct"], rel=1e-12)
+
+
 @pytest.mark.parametrize("name", ["fig10_disturbance_ltc", "fig15_disturbance_jtc_bench"])
 def test_disturbance_cases_apply_the_step_disturbance(name: str) -> None:
     r = CASES[name].run()
@@ -193,7 +256,7 @@ def test_disturbance_cases_apply_the_step_disturbance(name: str) -> None:
 def test_bench_cases_log_the_torque_sensor(name: str) -> None:
     r = CASES[name].run()
     assert "T_s_measured" in r.trace.extra
-    assert "rms_estimation_error_Nm" in r.metrics
+    assert set(ESTIMATION_KEYS) <= set(r.metrics)
     assert set(SINE_KEYS) <= set(r.metrics)
 
 

@@ -23,9 +23,15 @@ from twoinertia.analysis import loop_report
 from twoinertia.compensation import PAPER_SIGMOID, SigmoidModel
 from twoinertia.design import DesignCriteria
 from twoinertia.params import PlantParams
-from twoinertia.scenarios.base import REVERSAL_HALF_WINDOW_S, VIBRATION_DELAY_S
+from twoinertia.scenarios.base import (
+    FINAL_WINDOW_S,
+    REVERSAL_HALF_WINDOW_S,
+    TRANSIENT_WINDOW_S,
+    VIBRATION_DELAY_S,
+)
 from twoinertia.scenarios.fig04_05 import PAPER_F_ANTIRESONANCE_HZ, value_for_antiresonance
 from twoinertia.scenarios.fig07 import DESIGN_LOOPS, QUANTITIES, loop_reports
+from twoinertia.scenarios.fig17_18 import RMS_DECIMALS
 
 NUMBER = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 # Numbers that are names, not values: case ids, figure/section/equation numbers.
@@ -117,6 +123,7 @@ def test_no_number_in_the_prose_is_typed_in() -> None:
     constants |= set(_numbers(f"{DesignCriteria().max_Ms:g}"))  # the design criteria
     constants |= set(_numbers(f"{DesignCriteria().max_overshoot_pct:g}"))
     constants |= set(_numbers(f"{REVERSAL_HALF_WINDOW_S * 1e3:g} {VIBRATION_DELAY_S:g}"))
+    constants |= set(_numbers(f"{TRANSIENT_WINDOW_S:g} {RMS_DECIMALS} {FINAL_WINDOW_S:g}"))
     margins = {c.id: set(_numbers(c.margin)) for c in sc.CLAIMS}
     settings = [  # a finding may quote the settings its cases ran with
         {n for case in f.cases for v in sc.CASES[case].defaults.values() for n in _numbers(_g(v))}

@@ -1,4 +1,7 @@
-"""Golden traces of a few figure cases (decimated), guarding the whole chain against drift.
+"""Golden traces of a few figure cases (decimated): regression pins against drift.
+
+They are produced by this code itself and say nothing about correctness (see
+tests/golden/README.md); they only catch an unintended change of the chain.
 
 The stored files are ``tests/golden/<case>.npz`` (every ``DECIMATE``-th sample of
 ``t``, ``T_s``, ``T_M`` and, where logged, ``T_s_hat`` and ``T_s_measured``),

@@ -39,6 +39,10 @@ def test_every_claim_names_existing_cases_and_a_figure_of_the_report() -> None:
     for c in sc.CLAIMS:
         assert c.cases, c.id
         assert set(c.cases) <= set(sc.CASES), c.id
+        assert c.stand_ins, c.id
+        for s in c.stand_ins:
+            assert s.what and set(s.needs) <= set(sc.CASES), (c.id, s.what)
+            assert set(s.cases) | set(s.metrics) <= set(c.cases), (c.id, s.what)
         assert c.figure in figure_ids, c.id
         assert c.margin and c.statement
 
@@ -53,9 +57,16 @@ def test_every_finding_and_figure_names_existing_cases() -> None:
         assert f.caption
 
 
-def test_every_figure_case_is_shown_or_is_an_analysis() -> None:
+def test_every_figure_case_is_shown_or_is_an_analysis_or_a_stand_in() -> None:
     shown = {c for f in FIGURES for c in f.cases}
-    assert set(sc.CASES) - shown == {"fig07_loops"}  # the loop analysis has no plot
+    stand_ins = {k for c in sc.CLAIMS for s in c.stand_ins for k in s.needs}
+    judged = {k for c in sc.CLAIMS for k in c.cases}
+    # The loop analysis has no plot; a stand-in run is only there to fail its claim.
+    assert set(sc.CASES) - shown == {"fig07_loops"} | (stand_ins - judged)
+    assert stand_ins - judged == {
+        "fig10_disturbance_jtc_ff_only",
+        "fig15_disturbance_jtc_ff_only_bench",
+    }
 
 
 def test_the_figure_modules_import_without_matplotlib_control_or_scipy_signal() -> None:

@@ -13,7 +13,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twoinertia.plots.style import MAIN, OTHER, REF, SHARED_X, THIRD, subplots
+from twoinertia.plots.style import FOURTH, MAIN, OTHER, REF, SHARED_X, THIRD, subplots
+from twoinertia.scenarios.base import TRANSIENT_WINDOW_S
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -30,6 +31,7 @@ __all__ = [
     "plot_fig04_05",
     "plot_fig06",
     "plot_fig08",
+    "plot_fig08_bandwidth",
     "plot_fig09",
     "plot_fig10",
     "plot_fig11",
@@ -195,6 +197,36 @@ def plot_fig08(free: CaseResult, servo: CaseResult, *, ax: AxesLike = None) -> F
     a.plot(servo.trace.t, servo.trace.T_s, label="with load-side servo", **OTHER)
     title = f"Fig. 8: joint torque step, ideal simulation (eps = {free.settings['eps_mrad']:g})"
     _finish(a, title, "joint torque T_s [N m]")
+    return fig
+
+
+def plot_fig08_bandwidth(sweep: CaseResult, *, ax: AxesLike = None) -> Figure:
+    """Overshoot and transient RMS error of the Fig. 8 step against the velocity-loop bandwidth.
+
+    Parameters
+    ----------
+    sweep : CaseResult
+        ``fig08_bandwidth``.
+    ax : 2 Axes, optional
+        Overshoot, transient RMS error (default: a new figure).
+    """
+    d = sweep.data
+    f = d["f_vel_Hz"]
+    fig, axes = subplots(ax, (2, 1), (8, 6), sharex=True, margins=SHARED_X)
+    a, b = axes[:, 0]
+    for panel, q in ((a, "overshoot"), (b, "transient_rms")):
+        panel.semilogx(f, d[f"{q}_free"], marker="o", label="without load-side servo", **MAIN)
+        panel.semilogx(f, d[f"{q}_servo"], marker="s", label="with load-side servo", **OTHER)
+        panel.axvline(sweep.metrics["f_vel_design_Hz"], label="default design", **REF)
+        panel.set_xticks(f, [f"{x:.0f}" for x in f])
+        panel.set_xticks([], minor=True)
+    _finish(a, "(a) overshoot of the 1 N m step", "overshoot of T_s [%]", None)
+    _finish(
+        b,
+        f"(b) vibration over the transient (first {TRANSIENT_WINDOW_S:g} s after the step)",
+        "RMS of T_s - T_ref [N m]",
+        "velocity-loop bandwidth f_vel [Hz]",
+    )
     return fig
 
 
@@ -402,23 +434,32 @@ def plot_fig16(models: CaseResult, *, ax: AxesLike = None) -> Figure:
 
 
 def plot_fig17_18(
-    invdz: CaseResult, tuned: CaseResult, paper: CaseResult, *, ax: AxesLike = None
+    nocomp: CaseResult,
+    invdz: CaseResult,
+    tuned: CaseResult,
+    paper: CaseResult,
+    *,
+    ax: AxesLike = None,
 ) -> Figure:
-    """Figs. 17-18: bench sine with the sigmoid model (tuned, paper preset) vs inverse dead zone.
+    """Figs. 17-18: bench sine with and without compensation (the sigmoid model, as the paper).
+
+    The sigmoid model with tuned ``K_sig`` and without compensation, as the
+    paper draws them, with the inverse dead zone and the paper's preset beside.
 
     Parameters
     ----------
-    invdz, tuned, paper : CaseResult
-        ``fig13_sine_invdz_bench``, ``fig17_sine_sigmoid_tuned_bench``,
-        ``fig17_sine_sigmoid_paper_bench``.
+    nocomp, invdz, tuned, paper : CaseResult
+        ``fig12_sine_nocomp_bench``, ``fig13_sine_invdz_bench``,
+        ``fig17_sine_sigmoid_tuned_bench``, ``fig17_sine_sigmoid_paper_bench``.
     ax : 2 Axes, optional
         Whole run, zoom (default: a new figure).
     """
     fig, axes = subplots(ax, (2, 1), (9, 7))
-    lines = [
-        ("sigmoid model, tuned K_sig", tuned.trace.T_s, MAIN),
-        ("inverse dead zone", invdz.trace.T_s, OTHER),
+    lines = [  # the tuned model last, on top of the inverse dead zone it follows
+        ("no compensation", nocomp.trace.T_s, OTHER),
+        ("inverse dead zone", invdz.trace.T_s, FOURTH),
         (f"sigmoid model, paper K_sig = {paper.settings['K_sig']:.3f}", paper.trace.T_s, THIRD),
+        ("sigmoid model, tuned K_sig", tuned.trace.T_s, MAIN),
     ]
     a, b = axes[:, 0]
     _sine_panel(a, tuned.trace, lines, f"Fig. 17: sinusoidal response on the bench ({_pd(tuned)})")

@@ -76,6 +76,15 @@ FIGURES: tuple[PaperFigure, ...] = (
         paper.plot_fig08,
     ),
     PaperFigure(
+        "fig08_bandwidth",
+        "Why Fig. 8 depends on the design: overshoot (a) and transient RMS error (b) of the "
+        "step without (blue) and with (red dashed) the load-side servo against the "
+        "velocity-loop bandwidth, the design's DOB ratio and torque PI kept (ideal loop); the "
+        "dotted line marks the default design.",
+        ("fig08_bandwidth",),
+        paper.plot_fig08_bandwidth,
+    ),
+    PaperFigure(
         "fig09",
         "Sinusoidal response with backlash: inverse dead zone (blue), no "
         "compensation (red dashed), linear plant (green).",
@@ -127,9 +136,11 @@ FIGURES: tuple[PaperFigure, ...] = (
     ),
     PaperFigure(
         "fig17_18",
-        "Bench sine with the sigmoid model: tuned K_sig (blue), inverse dead "
-        "zone (red dashed), paper K_sig (green); zoom (Fig. 18).",
+        "Bench sine with and without compensation: sigmoid model with tuned K_sig (blue), "
+        "no compensation (red dashed), inverse dead zone (grey), paper K_sig (green); zoom "
+        "(Fig. 18).",
         (
+            "fig12_sine_nocomp_bench",
             "fig13_sine_invdz_bench",
             "fig17_sine_sigmoid_tuned_bench",
             "fig17_sine_sigmoid_paper_bench",

@@ -2,7 +2,8 @@
 
 Conventions (the paper's): the reference is a dotted black line (`REF`), the
 response of interest a solid blue line (`MAIN`), the compared response a
-dashed red line (`OTHER`), a third one a dash-dotted green line (`THIRD`).
+dashed red line (`OTHER`), a third one a dash-dotted green line (`THIRD`), a
+fourth a thin grey line (`FOURTH`).
 Every axis carries its unit.
 
 Figures are bare `matplotlib.figure.Figure` objects with an Agg canvas
@@ -48,6 +49,7 @@ __all__ = [
     "REF",
     "SHARED_X",
     "THIRD",
+    "FOURTH",
     "png_bytes",
     "save_png",
     "subplots",
@@ -57,6 +59,7 @@ REF: dict[str, Any] = {"color": "k", "linestyle": ":", "linewidth": 1.4}
 MAIN: dict[str, Any] = {"color": "tab:blue", "linestyle": "-", "linewidth": 1.2}
 OTHER: dict[str, Any] = {"color": "tab:red", "linestyle": "--", "linewidth": 1.2}
 THIRD: dict[str, Any] = {"color": "tab:green", "linestyle": "-.", "linewidth": 1.1}
+FOURTH: dict[str, Any] = {"color": "tab:gray", "linestyle": "-", "linewidth": 0.9}
 
 DPI = 90
 """Resolution of the PNGs [dots per inch]."""

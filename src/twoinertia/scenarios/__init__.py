@@ -13,18 +13,23 @@ module                    cases
 `fig04_05`                ``fig04_frf``: analytic vs bench-measured FRFs, fitted model
 `fig06`                   ``fig06_backlash``: eps identified on the bench
 `fig07`                   ``fig07_loops``: loop analysis of the designed controller
-`fig08`                   ``fig08_step_free``, ``fig08_step_servo`` (ideal simulation)
+`fig08`                   ``fig08_step_free``, ``fig08_step_servo`` (ideal simulation),
+                          ``fig08_bandwidth`` (both against the velocity-loop bandwidth)
 `fig09`                   ``fig09_sine_nocomp``, ``_invdz``, ``_linear`` (ideal, servo on)
-`fig10`                   ``fig10_disturbance_jtc``, ``_ltc`` (ideal)
+`fig10`                   ``fig10_disturbance_jtc``, ``_ltc``, ``_jtc_ff_only`` (ideal)
 `fig11_15`                ``fig11_step_bench``, ``fig12_sine_nocomp_bench``,
-                          ``fig13_sine_invdz_bench``, ``fig15_disturbance_{jtc,ltc}_bench``
+                          ``fig13_sine_invdz_bench``, ``fig15_disturbance_{jtc,ltc}_bench``,
+                          ``fig15_disturbance_jtc_ff_only_bench``
 `fig16`                   ``fig16_models``: compensation model curves
 `fig17_18`                ``fig17_sine_sigmoid_{paper,tuned}_bench``
 ========================  ==============================================================
 
 The settings shared by compared cases (amplitudes, frequencies, the one
 controller design) and the metric definitions are in `twoinertia.scenarios.base`,
-the claims' margins in `twoinertia.scenarios.claims`. Importing this package
+the claims' margins (derived from the bench's measurement floors) and their
+stand-ins in `twoinertia.scenarios.claims`. The ``_ff_only`` cases are
+stand-ins: the JTC runs without the joint-torque feedback, which the JTC
+claims must tell apart from JTC. Importing this package
 does not import matplotlib, python-control or scipy.signal: the cases import
 what they run when they run.
 """
@@ -49,7 +54,7 @@ from twoinertia.scenarios import (
 )
 from twoinertia.scenarios import findings as _findings
 from twoinertia.scenarios.base import Case, CaseResult, base_design
-from twoinertia.scenarios.claims import Claim, Metrics
+from twoinertia.scenarios.claims import Claim, Metrics, StandIn
 from twoinertia.scenarios.findings import Finding
 
 __all__ = [
@@ -60,6 +65,7 @@ __all__ = [
     "CaseResult",
     "Claim",
     "Finding",
+    "StandIn",
     "base_design",
     "check_claims",
     "discrepancies",

@@ -48,12 +48,20 @@ on the bench the sensor reading differs from it by the sensor's lag and noise).
   ``REVERSAL_HALF_WINDOW_S = 20 ms`` of a reversal (the spike of Fig. 14).
 * ``overshoot_pct``, ``rise_time_s`` (10-90 %), ``settling_time_s`` (2 %):
   of ``T_s`` against the step amplitude (`twoinertia.metrics.step_metrics`).
+* ``transient_rms_error_Nm``: RMS of ``T_s - T_ref`` over the transient, the first
+  ``TRANSIENT_WINDOW_S = 0.1 s`` after the step (the "vibration" of Fig. 8).
 * ``residual_vibration_Nm``: RMS of ``T_s - T_ref`` from
-  ``VIBRATION_DELAY_S = 0.1 s`` after the step to the end (the "vibration" of Fig. 8).
+  ``VIBRATION_DELAY_S = 0.1 s`` after the step to the end (what is left after it).
 * ``rms_joint_torque_error_Nm`` / ``rms_load_torque_error_Nm``: RMS of
   ``T_s - T_ref`` / ``T_L - T_ref`` (``T_L = T_s - d_L``) from the disturbance on.
 * ``rms_estimation_error_Nm``: RMS of ``T_s_hat - T_s_measured`` (RFOB vs the
   torque sensor), bench cases.
+* ``rms_estimation_error_matched_Nm``: RMS of ``T_s_hat - Q_RFOB T_s_measured``,
+  the sensor seen through the RFOB's own low-pass ``Q_RFOB``: the estimate
+  is ``Q_RFOB T_s`` by construction, so this compares the two at the same
+  bandwidth and leaves the estimate's error (model, encoder, delay) and the
+  filtered sensor noise. ``rms_T_ref_error_matched_Nm`` is the same with the
+  reference ``T_ref`` in place of ``T_s_hat`` (the stand-in of the RFOB claim).
 """
 
 from __future__ import annotations
@@ -104,6 +112,7 @@ REVERSAL_HALF_WINDOW_S = 0.02
 STUCK_BAND_NM = 0.05
 STUCK_WINDOW_S = 0.1
 VIBRATION_DELAY_S = 0.1
+TRANSIENT_WINDOW_S = 0.1
 FINAL_WINDOW_S = 0.05
 
 STEP_DEFAULTS: dict[str, Any] = {
@@ -425,6 +434,9 @@ def step_metrics(tr: Trace, t_step: float, amplitude: float) -> dict[str, float]
         "overshoot_pct": sm["overshoot_pct"],
         "rise_time_s": sm["rise_time_s"],
         "settling_time_s": sm["settling_time_s"],
+        "transient_rms_error_Nm": tm.rms_after(
+            t, tr.T_s - ref, t_step, t_step + TRANSIENT_WINDOW_S
+        ),
         "residual_vibration_Nm": tm.rms_after(t, tr.T_s - ref, t_step + VIBRATION_DELAY_S),
         "peak_motor_torque_Nm": tm.peak_abs(t, tr.T_M),
     }
@@ -475,18 +487,28 @@ def disturbance_metrics(tr: Trace, t_dist: float) -> dict[str, float]:
     }
 
 
-def estimation_metrics(tr: Trace) -> dict[str, float]:
-    """RFOB estimate against the bench's torque sensor.
+def estimation_metrics(tr: Trace, design: ControllerDesign) -> dict[str, float]:
+    """RFOB estimate against the bench's torque sensor, raw and at the RFOB's bandwidth.
 
     Parameters
     ----------
     tr : Trace
-        A bench run (with ``extra["T_s_hat"]`` and ``extra["T_s_measured"]``).
+        A bench run (with ``extra["T_s_hat"]``, ``extra["T_s_measured"]``, ``extra["T_ref"]``).
+    design : ControllerDesign
+        The controller that ran (its RFOB low-pass, ``f_rfob_Hz``, as discretized there).
     """
+    from twoinertia.blocks import LowPass1
+
+    f = design.f_rfob_Hz
+    matched = LowPass1(f, design.dt, prewarp=design.prewarped(f)).simulate(tr.extra["T_s_measured"])
     return {
         "rms_estimation_error_Nm": tm.rms_estimation_error(
             tr.t, tr.extra["T_s_hat"], tr.extra["T_s_measured"]
-        )
+        ),
+        "rms_estimation_error_matched_Nm": tm.rms_estimation_error(
+            tr.t, tr.extra["T_s_hat"], matched
+        ),
+        "rms_T_ref_error_matched_Nm": tm.rms_estimation_error(tr.t, tr.extra["T_ref"], matched),
     }
 
 

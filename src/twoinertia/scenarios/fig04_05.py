@@ -15,8 +15,14 @@ bench's ``motor_torque_noise_Nm``. The FRF is the period average
 motor current; the torque constant is taken as known, so torque stands for
 current.
 
-Claim: the fitted model matches Table I. Finding: the paper's text gives a
-resonance of 71 Hz and an antiresonance of 57 Hz, which Table I does not.
+Claim: the fitted model matches Table I: the resonance and antiresonance
+within half a frequency bin of the estimate (``1/(2 period_s)``, what the FRF
+resolves) and J_M, J_L, K within `STANDARD_ERRORS` standard errors of the fit
+(the estimate's own noise floor). Its stand-in is the fit's own starting
+point, read off the FRF's bins (peak and dip, low-frequency asymptote): it
+shows what the least-squares fit of the two-inertia model adds. Finding: the
+paper's text gives a resonance of 71 Hz and an antiresonance of 57 Hz, which
+Table I does not.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ import numpy as np
 from twoinertia.model import resonances
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import DataResult, data_case
-from twoinertia.scenarios.claims import FREQ_RTOL, PARAM_RTOL, Claim, Metrics, quantity
+from twoinertia.scenarios.claims import STANDARD_ERRORS, Claim, Metrics, StandIn, quantity
 from twoinertia.scenarios.findings import Finding, plant_name
 
 __all__ = ["CASES", "CLAIMS", "FINDINGS", "PAPER_F_RESONANCE_HZ", "PAPER_F_ANTIRESONANCE_HZ"]
@@ -50,6 +56,7 @@ def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     from twoinertia.bench import BenchConfig
     from twoinertia.ident import Log, estimate_frf, fit_two_inertia, two_inertia_response
     from twoinertia.ident.experiments import frf_experiment
+    from twoinertia.ident.fit import _initial_guesses
     from twoinertia.model import frf
 
     bench = BenchConfig()
@@ -76,6 +83,10 @@ def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     lo, hi = fit.band
     band = (f >= lo) & (f <= hi)
     model = resonances(params)
+    # The fit's own starting point (peak-picking on the bins): the stand-in of the claim.
+    start = _initial_guesses(f[band], est.H_M[band], est.H_L[band], _DT, [])[0]
+    picked = params.replace(J_M=start[0], J_L=start[1], K=start[2], eps=0.0)
+    picked_f = resonances(picked)
     metrics = {
         "f_resonance_model_Hz": model["f_resonance_Hz"],
         "f_antiresonance_model_Hz": model["f_antiresonance_Hz"],
@@ -84,6 +95,15 @@ def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
         "J_M_fit_rel_error": fit.J_M / params.J_M - 1.0,
         "J_L_fit_rel_error": fit.J_L / params.J_L - 1.0,
         "K_fit_rel_error": fit.K / params.K - 1.0,
+        "J_M_fit_rel_std": fit.std["J_M"] / fit.J_M,
+        "J_L_fit_rel_std": fit.std["J_L"] / fit.J_L,
+        "K_fit_rel_std": fit.std["K"] / fit.K,
+        "frequency_resolution_Hz": 1.0 / s["period_s"],
+        "f_resonance_picked_Hz": picked_f["f_resonance_undamped_Hz"],
+        "f_antiresonance_picked_Hz": picked_f["f_antiresonance_undamped_Hz"],
+        "J_M_picked_rel_error": picked.J_M / params.J_M - 1.0,
+        "J_L_picked_rel_error": picked.J_L / params.J_L - 1.0,
+        "K_picked_rel_error": picked.K / params.K - 1.0,
         # Against the sampled (zero-order-hold) model, which is what sampled data measure.
         "frf_M_rms_dB_error": float(np.sqrt(np.mean((_db(est.H_M) - _db(Hz_M))[band] ** 2))),
         "frf_L_rms_dB_error": float(np.sqrt(np.mean((_db(est.H_L) - _db(Hz_L))[band] ** 2))),
@@ -122,21 +142,34 @@ CASES = (
 )
 
 
+_PARAMS = ("J_M", "J_L", "K")
+
+
 def _c_frf(m: Metrics) -> tuple[bool, str]:
     f = m["fig04_frf"]
-    fr = f["f_resonance_fit_Hz"] / f["f_resonance_model_Hz"] - 1.0
-    fa = f["f_antiresonance_fit_Hz"] / f["f_antiresonance_model_Hz"] - 1.0
-    rel = [f["J_M_fit_rel_error"], f["J_L_fit_rel_error"], f["K_fit_rel_error"]]
-    ok = abs(fr) <= FREQ_RTOL and abs(fa) <= FREQ_RTOL and max(map(abs, rel)) <= PARAM_RTOL
+    half_bin = 0.5 * f["frequency_resolution_Hz"]
+    fr = f["f_resonance_fit_Hz"] - f["f_resonance_model_Hz"]
+    fa = f["f_antiresonance_fit_Hz"] - f["f_antiresonance_model_Hz"]
+    z = [f[f"{k}_fit_rel_error"] / f[f"{k}_fit_rel_std"] for k in _PARAMS]
+    ok = abs(fr) <= half_bin and abs(fa) <= half_bin and max(map(abs, z)) <= STANDARD_ERRORS
+    errors = ", ".join(
+        f"{k} {f[f'{k}_fit_rel_error']:+.2%} ({zk:+.2g} std)"
+        for k, zk in zip(_PARAMS, z, strict=True)
+    )
     return ok, (
         f"fitted resonance {quantity(f['f_resonance_fit_Hz'], 'Hz')} (model "
         f"{quantity(f['f_resonance_model_Hz'], 'Hz')}), antiresonance "
         f"{quantity(f['f_antiresonance_fit_Hz'], 'Hz')} (model "
-        f"{quantity(f['f_antiresonance_model_Hz'], 'Hz')}); relative errors J_M "
-        f"{rel[0]:+.2%}, J_L {rel[1]:+.2%}, K {rel[2]:+.2%}"
+        f"{quantity(f['f_antiresonance_model_Hz'], 'Hz')}), half a bin "
+        f"{quantity(half_bin, 'Hz')}; relative errors {errors}"
     )
 
 
+_PICKED = {
+    "f_resonance_fit_Hz": "f_resonance_picked_Hz",
+    "f_antiresonance_fit_Hz": "f_antiresonance_picked_Hz",
+    **{f"{k}_fit_rel_error": f"{k}_picked_rel_error" for k in _PARAMS},
+}
 CLAIMS = (
     Claim(
         "fig04_model_fits",
@@ -144,8 +177,15 @@ CLAIMS = (
         "The bench behaves as a two-inertia system; the fitted model matches Table I "
         "(Figs. 4-5, Tab. I)",
         ("fig04_frf",),
-        f"resonance and antiresonance within {FREQ_RTOL:.0%}, J_M, J_L, K within {PARAM_RTOL:.0%}",
+        "resonance and antiresonance within half a frequency bin of the FRF estimate; J_M, "
+        f"J_L, K within {STANDARD_ERRORS:g} standard errors of the fit",
         _c_frf,
+        (
+            StandIn(
+                "the fit's starting point read off the FRF bins in place of the fit",
+                metrics={"fig04_frf": _PICKED},
+            ),
+        ),
     ),
 )
 

@@ -13,6 +13,16 @@ integral of the torsional velocity is reported alongside.
 The impact at ``t2`` compresses the contact by about ``v_impact / omega``, so
 the estimate is biased high by an amount that grows with the acceleration of
 the reversal; the experiment's defaults (0.15 rad/s, 0.8 s) keep it below 1 %.
+
+The claim's margin is the identification's resolution (`eps_resolution`):
+the instants t1 and t2 are known to one sample, during which the torsion
+angle moves by at most the largest relative speed, twice the reversal speed
+(motor and load each at most ``speed_rad_s``, in opposite directions), and
+each encoder angle to one count; so ``eps = |dtheta(t2) - dtheta(t1)| / 2``
+is known to ``2 speed dt + 2 counts`` (0.16 mrad, 2.7 % of 6 mrad, at the
+defaults). The stand-in is half the peak-to-peak torsion angle of the whole
+run (``eps_peak_to_peak_mrad``), which needs no separation or contact
+instants but includes the compression at each impact.
 """
 
 from __future__ import annotations
@@ -24,12 +34,46 @@ import numpy as np
 
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import DataResult, data_case
-from twoinertia.scenarios.claims import EPS_RTOL, Claim, Metrics, quantity
+from twoinertia.scenarios.claims import Claim, Metrics, StandIn, quantity
 from twoinertia.scenarios.findings import Finding
 
-__all__ = ["CASES", "CLAIMS", "FINDINGS"]
+__all__ = ["CASES", "CLAIMS", "FINDINGS", "DEFAULTS", "eps_resolution", "experiment_resolution"]
 
 _DT = 5e-4
+DEFAULTS: dict[str, Any] = {
+    "speed_rad_s": 0.15,
+    "reversal_period_s": 0.8,
+    "duration_s": 4.0,
+    "seed": 0,
+}
+"""The settings of ``fig06_backlash``."""
+
+
+def eps_resolution(speed_rad_s: float, dt: float, encoder_bits: int) -> float:
+    """How well the identification resolves the half-width eps [rad] (module docstring).
+
+    Parameters
+    ----------
+    speed_rad_s : float
+        Peak speed of the reversing velocity reference [rad/s].
+    dt : float
+        Sampling period [s].
+    encoder_bits : int
+        Encoder resolution on both sides [bits per revolution].
+
+    Returns
+    -------
+    float
+        ``2 speed dt + 2 * 2 pi / 2**encoder_bits`` [rad].
+    """
+    return 2.0 * speed_rad_s * dt + 2.0 * (2.0 * math.pi / 2**encoder_bits)
+
+
+def experiment_resolution() -> float:
+    """`eps_resolution` of the ``fig06_backlash`` experiment at its defaults on the bench [rad]."""
+    from twoinertia.bench import BenchConfig
+
+    return eps_resolution(DEFAULTS["speed_rad_s"], _DT, BenchConfig().encoder_bits)
 
 
 def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
@@ -38,13 +82,14 @@ def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     from twoinertia.ident import Log, identify_backlash
     from twoinertia.ident.experiments import backlash_experiment
 
+    bench = BenchConfig()
     run = backlash_experiment(
         params,
         duration=s["duration_s"],
         dt=_DT,
         speed_rad_s=s["speed_rad_s"],
         reversal_period_s=s["reversal_period_s"],
-        encoder_bits=BenchConfig().encoder_bits,
+        encoder_bits=bench.encoder_bits,
         seed=s["seed"],
     )
     log = Log.from_columns(run, source="fig06 bench run")
@@ -57,6 +102,8 @@ def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
         "eps_error_pct": 100.0 * (res.eps / params.eps - 1.0) if params.eps > 0 else math.nan,
         "eps_std_mrad": res.eps_std * 1e3,
         "n_traversals": float(res.n_traversals),
+        "eps_resolution_mrad": eps_resolution(s["speed_rad_s"], _DT, bench.encoder_bits) * 1e3,
+        "eps_peak_to_peak_mrad": 0.5 * float(np.ptp(log.dtheta)) * 1e3,
     }
     data = {
         "t_s": np.asarray(run["t"]),
@@ -80,7 +127,7 @@ CASES = (
         "Fig. 6",
         "backlash identification: drive-side velocity control reversing the motor, "
         "eps from the encoder angles at separation and contact",
-        {"speed_rad_s": 0.15, "reversal_period_s": 0.8, "duration_s": 4.0, "seed": 0},
+        DEFAULTS,
         _run,
     ),
 )
@@ -88,11 +135,12 @@ CASES = (
 
 def _c_eps(m: Metrics) -> tuple[bool, str]:
     b = m["fig06_backlash"]
-    ok = abs(b["eps_identified_mrad"] / b["eps_true_mrad"] - 1.0) <= EPS_RTOL
+    ok = abs(b["eps_identified_mrad"] - b["eps_true_mrad"]) <= b["eps_resolution_mrad"]
     return ok, (
         f"identified eps {quantity(b['eps_identified_mrad'], 'mrad')} (eq. (1) integral "
         f"{quantity(b['eps_identified_integral_mrad'], 'mrad')}) over "
-        f"{int(b['n_traversals'])} traversals, true {quantity(b['eps_true_mrad'], 'mrad')}"
+        f"{int(b['n_traversals'])} traversals, true {quantity(b['eps_true_mrad'], 'mrad')}, "
+        f"resolution {quantity(b['eps_resolution_mrad'], 'mrad')}"
     )
 
 
@@ -103,8 +151,15 @@ CLAIMS = (
         "Averaging the reversals of drive-side velocity control identifies eps = 6.0 mrad "
         "(Fig. 6, eq. (1))",
         ("fig06_backlash",),
-        f"within {EPS_RTOL:.0%} of the plant's true eps",
+        "within the identification's resolution of the plant's true eps (one sample at twice "
+        "the reversal speed, two encoder counts)",
         _c_eps,
+        (
+            StandIn(
+                "half the peak-to-peak torsion angle in place of the separation/contact angles",
+                metrics={"fig06_backlash": {"eps_identified_mrad": "eps_peak_to_peak_mrad"}},
+            ),
+        ),
     ),
 )
 FINDINGS: tuple[Finding, ...] = ()

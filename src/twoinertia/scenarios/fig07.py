@@ -211,7 +211,12 @@ def _gains_finding(params: PlantParams, m: Metrics) -> dict[str, str]:
         f"input the sensitivity at DC is {r['dc_sensitivity']:.3g} whatever the gains "
         f"((D_M + D_L)/D_L = {r['dc_sensitivity_closed_form']:.3g}: JTC with a free load cancels "
         f"the motor's own viscosity), so Ms there is {r['jtc_bench_sensitivity_peak']:.2f} and "
-        f"not a criterion; the gain margin there is {r['jtc_bench_gain_margin_dB']:.2f} dB. "
+        f"not a criterion. Margins there on the bench's loop: gain "
+        f"{r['jtc_bench_gain_margin_dB']:.2f} dB and phase "
+        f"{r['jtc_bench_phase_margin_deg']:.1f} deg in JTC, "
+        f"{r['ltc_bench_gain_margin_dB']:.2f} dB and {r['ltc_bench_phase_margin_deg']:.1f} deg "
+        "in LTC (scaling the motor torque by the gain margin makes the simulated loop lose "
+        "stability there: tests/test_analysis.py). "
         f"{int(r['limit_cycles'])} backlash limit cycle(s) predicted.",
     }
 

@@ -27,14 +27,13 @@ from twoinertia.scenarios.base import (
     time_vector,
 )
 from twoinertia.scenarios.claims import (
-    BETTER,
-    HALF,
     STUCK_EXTRA_S,
+    TORQUE_NOISE_NM,
     Claim,
     Metrics,
+    StandIn,
+    at_least,
     at_most,
-    quantity,
-    versus,
 )
 from twoinertia.scenarios.findings import Finding
 
@@ -61,32 +60,29 @@ def _make(name: str, compensation: str, eps_mrad: float, what: str) -> Case:
     return Case(name, "Fig. 9", f"sine 1 N m 2 Hz, ideal simulation, {what}", defaults, run)
 
 
+NOCOMP, INVDZ, LINEAR = "fig09_sine_nocomp", "fig09_sine_invdz", "fig09_sine_linear"
 CASES = (
-    _make("fig09_sine_nocomp", "none", EPS_PAPER_MRAD, "backlash, no compensation"),
-    _make(
-        "fig09_sine_invdz",
-        "inverse_dead_zone",
-        EPS_PAPER_MRAD,
-        "backlash, inverse dead zone compensation",
-    ),
-    _make("fig09_sine_linear", "none", 0.0, "linear plant (eps = 0) baseline"),
+    _make(NOCOMP, "none", EPS_PAPER_MRAD, "backlash, no compensation"),
+    _make(INVDZ, "inverse_dead_zone", EPS_PAPER_MRAD, "backlash, inverse dead zone compensation"),
+    _make(LINEAR, "none", 0.0, "linear plant (eps = 0) baseline"),
 )
 
 
 def _c_sticks(m: Metrics) -> tuple[bool, str]:
-    nc, lin = m["fig09_sine_nocomp"], m["fig09_sine_linear"]
-    ok = nc["stuck_time_s"] >= lin["stuck_time_s"] + STUCK_EXTRA_S
-    return ok, (
-        f"stuck time per reversal: no compensation {quantity(nc['stuck_time_s'], 's')}, "
-        f"linear plant {quantity(lin['stuck_time_s'], 's')}; max error after reversal "
-        f"{versus(nc, lin, 'max_error_after_reversal_Nm')}"
-    )
+    ok, numbers = at_least(m[NOCOMP], m[LINEAR], {"stuck_time_s": STUCK_EXTRA_S})
+    _, errors = at_least(m[NOCOMP], m[LINEAR], {"max_error_after_reversal_Nm": 0.0})
+    return ok, f"no compensation vs linear plant: {numbers}; {errors}"
+
+
+_IMPROVES = {
+    "stuck_time_s": -STUCK_EXTRA_S,
+    "rms_error_Nm": -TORQUE_NOISE_NM,
+    "max_error_after_reversal_Nm": -TORQUE_NOISE_NM,
+}
 
 
 def _c_invdz(m: Metrics) -> tuple[bool, str]:
-    nc, iv = m["fig09_sine_nocomp"], m["fig09_sine_invdz"]
-    factors = {"stuck_time_s": HALF, "rms_error_Nm": BETTER, "max_error_after_reversal_Nm": BETTER}
-    ok, numbers = at_most(iv, nc, factors)
+    ok, numbers = at_most(m[INVDZ], m[NOCOMP], _IMPROVES)
     return ok, f"inverse dead zone vs none: {numbers}"
 
 
@@ -95,17 +91,21 @@ CLAIMS = (
         "fig09_nocomp_sticks",
         "fig09",
         "Without compensation T_s sticks at 0 N m after the reversals (Fig. 9)",
-        ("fig09_sine_nocomp", "fig09_sine_linear"),
-        f"stuck time at least {STUCK_EXTRA_S * 1e3:g} ms longer than on the linear plant",
+        (NOCOMP, LINEAR),
+        f"stuck time at least {STUCK_EXTRA_S * 1e3:.2g} ms (the reference's time to cross the "
+        "stuck band) longer than on the linear plant",
         _c_sticks,
+        (StandIn("the linear plant (no backlash) in place of the backlash", {NOCOMP: LINEAR}),),
     ),
     Claim(
         "fig09_invdz_improves",
         "fig09",
         "The inverse dead zone shortens the sticking and lowers the error (Fig. 9)",
-        ("fig09_sine_nocomp", "fig09_sine_invdz"),
-        f"stuck time at most {HALF:g}x; RMS and post-reversal error at most {BETTER:g}x",
+        (NOCOMP, INVDZ),
+        f"stuck time at least {STUCK_EXTRA_S * 1e3:.2g} ms shorter; RMS and post-reversal "
+        f"error at least {TORQUE_NOISE_NM:g} N m (the torque sensor's noise) lower",
         _c_invdz,
+        (StandIn("no compensation in place of the inverse dead zone", {INVDZ: NOCOMP}),),
     ),
 )
 FINDINGS: tuple[Finding, ...] = ()

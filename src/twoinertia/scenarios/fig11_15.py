@@ -9,14 +9,29 @@
   FF pseudo-differential lowered to 10 Hz; the motor torque shows the spike.
 * ``fig15_disturbance_jtc_bench`` / ``fig15_disturbance_ltc_bench`` -- Fig. 15:
   0.5 N m load disturbance at 0.25 s (eps = 0).
+* ``fig15_disturbance_jtc_ff_only_bench`` -- the stand-in of the Fig. 15 JTC
+  claim: the same run without the joint-torque feedback.
 
 Every bench case takes the noise ``seed`` (default 0). Claims: the RFOB
 estimate agrees with the sensor (Figs. 11-12), the inverse dead zone spikes
 (Figs. 13, 14(a)), and JTC/LTC hold their torques on the bench (Fig. 15).
+
+The RFOB is judged against the sensor seen through the RFOB's own low-pass
+(``rms_estimation_error_matched_Nm``, `twoinertia.scenarios.base`): the
+estimate is ``Q_RFOB T_s`` by construction, and its 50 Hz lag is the design's,
+not an error of the estimate (the raw difference, ``rms_estimation_error_Nm``,
+is dominated by that lag: on the step the reference itself is closer to the
+raw sensor than the RFOB is). Its stand-in is the reference ``T_ref`` in place
+of the estimate, through the same metric.
+
+A spike (Fig. 13) is a motor torque at the reversals above the largest motor
+torque the uncompensated run needs anywhere (its ``peak_motor_torque_Nm``, the
+envelope of the drive), by more than the motor-torque noise.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 from twoinertia.params import PlantParams
@@ -24,7 +39,6 @@ from twoinertia.scenarios.base import (
     EPS_PAPER_MRAD,
     REVERSAL_HALF_WINDOW_S,
     SINE_DEFAULTS,
-    STEP_AMPLITUDE_NM,
     STEP_DEFAULTS,
     Case,
     CaseResult,
@@ -39,13 +53,14 @@ from twoinertia.scenarios.base import (
     time_vector,
 )
 from twoinertia.scenarios.claims import (
-    ESTIMATE_TOL_NM,
-    MORE_FACTOR,
-    SUPPRESS,
+    MOTOR_TORQUE_NOISE_NM,
+    TORQUE_NOISE_NM,
     Claim,
     Metrics,
+    StandIn,
+    at_least,
+    at_most,
     quantity,
-    versus,
 )
 from twoinertia.scenarios.fig10 import (
     hold_claim,
@@ -53,7 +68,7 @@ from twoinertia.scenarios.fig10 import (
 )
 from twoinertia.scenarios.findings import Finding
 
-__all__ = ["CASES", "CLAIMS", "FINDINGS", "make_sine_bench_case"]
+__all__ = ["CASES", "CLAIMS", "FINDINGS", "make_sine_bench_case", "spikes"]
 
 
 def _run_step(params: PlantParams, s: dict[str, Any]) -> CaseResult:
@@ -61,7 +76,7 @@ def _run_step(params: PlantParams, s: dict[str, Any]) -> CaseResult:
     t, ref = step_case_ref(s, design.dt)
     tr = run_loop(params, s, design, ref, bench=True)
     m = step_metrics(tr, s["t_step_s"], s["amplitude_Nm"])
-    m.update(estimation_metrics(tr))
+    m.update(estimation_metrics(tr, design))
     return CaseResult(
         "fig11_step_bench", "Fig. 11", {"response": tr}, m, {**s, **design_settings(design)}
     )
@@ -95,7 +110,7 @@ def make_sine_bench_case(
         ref = sine_reference(t, s["amplitude_Nm"], s["freq_Hz"])
         tr = run_loop(params, s, design, ref, bench=True)
         m = sine_metrics(tr)
-        m.update(estimation_metrics(tr))
+        m.update(estimation_metrics(tr, design))
         return CaseResult(name, figure, {"response": tr}, m, {**s, **design_settings(design)})
 
     full = {**SINE_DEFAULTS, "eps_mrad": EPS_PAPER_MRAD, "seed": 0, **defaults}
@@ -124,54 +139,82 @@ CASES = (
     ),
     make_disturbance_case("fig15_disturbance_jtc_bench", "Fig. 15", "jtc", 0.25, bench=True),
     make_disturbance_case("fig15_disturbance_ltc_bench", "Fig. 15", "ltc", 0.25, bench=True),
+    make_disturbance_case(
+        "fig15_disturbance_jtc_ff_only_bench", "Fig. 15", "jtc", 0.25, bench=True, feedback=False
+    ),
 )
 
 
+STEP, NOCOMP, INVDZ = "fig11_step_bench", "fig12_sine_nocomp_bench", "fig13_sine_invdz_bench"
+_MATCHED = "rms_estimation_error_matched_Nm"
+
+
 def _c_rfob(m: Metrics) -> tuple[bool, str]:
-    e11 = m["fig11_step_bench"]["rms_estimation_error_Nm"]
-    e12 = m["fig12_sine_nocomp_bench"]["rms_estimation_error_Nm"]
-    ok = e11 <= ESTIMATE_TOL_NM and e12 <= ESTIMATE_TOL_NM
+    e11, e12 = m[STEP][_MATCHED], m[NOCOMP][_MATCHED]
+    ok = e11 <= TORQUE_NOISE_NM and e12 <= TORQUE_NOISE_NM
     return ok, (
-        f"RMS(T_s_hat - T_s_measured): step {quantity(e11)}, sine with backlash {quantity(e12)}"
+        f"RMS(T_s_hat - Q_RFOB T_s_measured): step {quantity(e11)}, sine with backlash "
+        f"{quantity(e12)} (raw RMS(T_s_hat - T_s_measured): "
+        f"{quantity(m[STEP]['rms_estimation_error_Nm'])}, "
+        f"{quantity(m[NOCOMP]['rms_estimation_error_Nm'])})"
+    )
+
+
+def spikes(case: Mapping[str, float], nocomp: Mapping[str, float]) -> tuple[bool, str]:
+    """Whether ``case``'s motor torque spikes at the reversals (module docstring), and the numbers.
+
+    Parameters
+    ----------
+    case, nocomp : mapping
+        The metrics of the compensated run and of the uncompensated one.
+    """
+    return at_least(
+        case,
+        nocomp,
+        {"peak_motor_torque_at_reversal_Nm": ("peak_motor_torque_Nm", MOTOR_TORQUE_NOISE_NM)},
     )
 
 
 def _c_spike(m: Metrics) -> tuple[bool, str]:
-    nc, iv = m["fig12_sine_nocomp_bench"], m["fig13_sine_invdz_bench"]
-    ok = (
-        iv["peak_motor_torque_at_reversal_Nm"]
-        >= MORE_FACTOR * nc["peak_motor_torque_at_reversal_Nm"]
-        and iv["max_error_after_reversal_Nm"] <= SUPPRESS * nc["max_error_after_reversal_Nm"]
-    )
-    return ok, (
-        f"peak |T_M| within {REVERSAL_HALF_WINDOW_S * 1e3:g} ms of a reversal: inverse dead "
-        f"zone {quantity(iv['peak_motor_torque_at_reversal_Nm'])}, none "
-        f"{quantity(nc['peak_motor_torque_at_reversal_Nm'])}; max error after reversal "
-        f"{versus(iv, nc, 'max_error_after_reversal_Nm')}"
+    nc, iv = m[NOCOMP], m[INVDZ]
+    spike, numbers = spikes(iv, nc)
+    lower, errors = at_most(iv, nc, {"max_error_after_reversal_Nm": -TORQUE_NOISE_NM})
+    return spike and lower, (
+        f"within {REVERSAL_HALF_WINDOW_S * 1e3:g} ms of a reversal, inverse dead zone vs "
+        f"none: {numbers}; {errors}"
     )
 
 
 _FIG15 = ("fig15_disturbance_jtc_bench", "fig15_disturbance_ltc_bench")
+_FF_ONLY = "fig15_disturbance_jtc_ff_only_bench"
+_T_REF = "rms_T_ref_error_matched_Nm"
 CLAIMS = (
     Claim(
         "fig11_12_rfob_agrees",
         "fig11",
         "The RFOB estimate agrees with the measured torque (Figs. 11-12)",
-        ("fig11_step_bench", "fig12_sine_nocomp_bench"),
-        f"RMS difference at most {ESTIMATE_TOL_NM:g} N m "
-        f"({100 * ESTIMATE_TOL_NM / STEP_AMPLITUDE_NM:g} % of the {STEP_AMPLITUDE_NM:g} N m "
-        "amplitude)",
+        (STEP, NOCOMP),
+        f"RMS difference from the sensor seen through the RFOB's low-pass at most "
+        f"{TORQUE_NOISE_NM:g} N m (the torque sensor's noise)",
         _c_rfob,
+        (
+            StandIn(
+                "the reference T_ref in place of the RFOB estimate",
+                metrics={STEP: {_MATCHED: _T_REF}, NOCOMP: {_MATCHED: _T_REF}},
+            ),
+        ),
     ),
     Claim(
         "fig13_invdz_spike",
         "fig12_13",
         "On the bench, the inverse dead zone with a 10 Hz FF pseudo-differential lowers the "
         "error after reversals but gives a motor-torque spike at them (Figs. 13, 14(a))",
-        ("fig12_sine_nocomp_bench", "fig13_sine_invdz_bench"),
-        f"peak |T_M| at reversals at least {MORE_FACTOR:g}x uncompensated; max error after "
-        f"reversal at most {SUPPRESS:g}x",
+        (NOCOMP, INVDZ),
+        f"peak |T_M| at reversals at least {MOTOR_TORQUE_NOISE_NM:g} N m (the motor-torque "
+        f"noise) above the uncompensated run's peak |T_M|; max error after reversal at least "
+        f"{TORQUE_NOISE_NM:g} N m (the torque sensor's noise) lower",
         _c_spike,
+        (StandIn("no compensation in place of the inverse dead zone", {INVDZ: NOCOMP}),),
     ),
     hold_claim(
         "fig15_jtc_holds_Ts_bench",
@@ -179,6 +222,7 @@ CLAIMS = (
         "On the bench JTC keeps T_s under the load disturbance (Fig. 15, as Fig. 10(a))",
         "T_s",
         _FIG15,
+        _FF_ONLY,
     ),
     hold_claim(
         "fig15_ltc_holds_TL_bench",
@@ -186,6 +230,7 @@ CLAIMS = (
         "On the bench LTC keeps T_L under the load disturbance (Fig. 15, inferred)",
         "T_L",
         _FIG15,
+        _FF_ONLY,
     ),
 )
 FINDINGS: tuple[Finding, ...] = ()

@@ -6,8 +6,12 @@ smoothed inverse ``zeta'(x)`` of eq. (5), for the paper's preset and for
 ``K_sig`` tuned by the paper's rule (tangent intercept = eps), with the
 slope-1 tangents at ``+-x1``. Memoryless curves, no simulation.
 
-Claim: the preset follows the paper's own tuning rule (it does not). Finding:
-the preset's intercept against the identified eps, from `twoinertia.compensation`.
+Claim: the preset follows the paper's own tuning rule (it does not): its
+intercept matches eps within the resolution eps is identified to
+(`twoinertia.scenarios.fig06.eps_resolution` at that experiment's settings).
+Stand-in: the rule applied to the full play 2 eps instead of the half-width.
+Finding: the preset's intercept against the identified eps, from
+`twoinertia.compensation`.
 """
 
 from __future__ import annotations
@@ -24,7 +28,8 @@ from twoinertia.compensation import (
 )
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import DataResult, data_case
-from twoinertia.scenarios.claims import INTERCEPT_RTOL, Claim, Metrics, quantity
+from twoinertia.scenarios.claims import Claim, Metrics, StandIn, quantity
+from twoinertia.scenarios.fig06 import experiment_resolution
 from twoinertia.scenarios.findings import Finding
 
 __all__ = ["CASES", "CLAIMS", "FINDINGS", "A_VALUES", "preset_label"]
@@ -35,6 +40,7 @@ A_VALUES = (1000.0, 2500.0, 5000.0, 10000.0)
 
 def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     eps = params.eps  # the identified half-width the tuning rule matches
+    resolution = experiment_resolution()
     paper = SigmoidModel(s["K_sig"], s["a"])
     tuned = SigmoidModel.tuned(eps, s["a"])
     x = np.linspace(-s["x_max_mrad"], s["x_max_mrad"], int(s["n_points"])) * 1e-3
@@ -54,6 +60,8 @@ def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
         "K_sig_tuned": tuned.K_sig,
         "x1_tuned_mrad": tuned.x1 * 1e3,
         "intercept_tuned_mrad": tuned.intercept * 1e3,
+        "intercept_full_play_mrad": SigmoidModel.tuned(2.0 * eps, s["a"]).intercept * 1e3,
+        "eps_resolution_mrad": resolution * 1e3,
         "max_slope_paper": float(np.max(slope_paper)),
         "max_slope_tuned": float(np.max(slope_tuned)),
     }
@@ -91,18 +99,20 @@ def preset_label(model: SigmoidModel = PAPER_SIGMOID) -> str:
 
 def _c_preset(m: Metrics) -> tuple[bool, str]:
     g = m["fig16_models"]
-    ok = abs(g["intercept_paper_mrad"] / g["eps_mrad"] - 1.0) <= INTERCEPT_RTOL
+    ok = abs(g["intercept_paper_mrad"] - g["eps_mrad"]) <= g["eps_resolution_mrad"]
     return ok, (
         f"tangent intercept of {preset_label()}: "
         f"{quantity(g['intercept_paper_mrad'], 'mrad')}; identified eps "
-        f"{quantity(g['eps_mrad'], 'mrad')}; the rule gives K_sig = {g['K_sig_tuned']:.4f}"
+        f"{quantity(g['eps_mrad'], 'mrad')} (resolved to "
+        f"{quantity(g['eps_resolution_mrad'], 'mrad')}); the rule gives K_sig = "
+        f"{g['K_sig_tuned']:.4f}"
     )
 
 
 def _why_preset(m: Metrics, params: PlantParams) -> str:
     g = m["fig16_models"]
     x, eps = g["intercept_paper_mrad"], g["eps_mrad"]
-    if abs(x / (2.0 * eps) - 1.0) <= INTERCEPT_RTOL:
+    if abs(x - 2.0 * eps) <= g["eps_resolution_mrad"]:
         what = (
             f"it matches the full play 2 eps = {2.0 * eps:g} mrad: the rule applied to the "
             "full play instead of the half-width."
@@ -124,8 +134,15 @@ CLAIMS = (
         "K_sig = 0.050 follows from the paper's tuning rule (tangent intercept = identified "
         "dead-zone width) at a = 5000 (Section VI)",
         ("fig16_models",),
-        f"intercept within {INTERCEPT_RTOL:.0%} of eps",
+        "intercept within the resolution of the identified eps (fig06's: one sample at twice "
+        "the reversal speed, two encoder counts)",
         _c_preset,
+        (
+            StandIn(
+                "the rule applied to the full play 2 eps",
+                metrics={"fig16_models": {"intercept_paper_mrad": "intercept_full_play_mrad"}},
+            ),
+        ),
         _why_preset,
     ),
 )
