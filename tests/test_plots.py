@@ -95,8 +95,10 @@ def test_save_png_draws_once_and_writes_a_png(results, tmp_path: Path) -> None:
 
 
 def test_plot_case_covers_traces_and_data(results) -> None:
-    for name in ("fig08_step_free", "fig16_models", "fig04_frf"):
+    for name in ("fig08_step_free", "fig16_models", "fig04_frf", "fig08_bandwidth"):
         assert isinstance(paper.plot_case(results[name]), Figure)
+    sweep = paper.plot_case(results["fig08_bandwidth"])  # its own figure: both curves, 2 panels
+    assert [len(ax.lines) for ax in sweep.axes] == [3, 3]
     loops = CASES["fig07_loops"]  # data only, no figure of its own: the generic plot
     data_only = CaseResult(
         loops.name, loops.figure, {}, {}, {}, {"x": np.arange(3.0), "y": np.ones(3)}

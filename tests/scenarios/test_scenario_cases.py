@@ -234,12 +234,12 @@ def test_bandwidth_sweep_keeps_the_design_s_dob_ratio_and_torque_pi() -> None:
     np.testing.assert_allclose(f, sorted({40.0, 40.0 * 2**0.5, 80.0, d.f_vel_Hz}), rtol=1e-12)
     assert r.settings["f_dob_over_f_vel"] == pytest.approx(d.f_dob_Hz / d.f_vel_Hz)
     assert r.settings["f_torque_Hz"] == d.f_torque_Hz
-    for q in ("overshoot", "transient_rms", "settling"):
-        assert r.data[f"{q}_free"].shape == r.data[f"{q}_servo"].shape == f.shape
+    for q in ("overshoot_{}_pct", "transient_rms_{}_Nm", "settling_{}_s"):
+        assert r.data[q.format("free")].shape == r.data[q.format("servo")].shape == f.shape
     # A run of the sweep is the fig08 case at that bandwidth (ideal loop, same reference).
     one = CASES["fig08_step_free"].run(duration_s=0.3)
     i = int(np.argmin(abs(f - d.f_vel_Hz)))
-    assert r.data["overshoot_free"][i] == pytest.approx(one.metrics["overshoot_pct"], rel=1e-12)
+    assert r.data["overshoot_free_pct"][i] == pytest.approx(one.metrics["overshoot_pct"], rel=1e-12)
 
 
 @pytest.mark.parametrize("name", ["fig10_disturbance_ltc", "fig15_disturbance_jtc_bench"])

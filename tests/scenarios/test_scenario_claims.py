@@ -140,11 +140,13 @@ def test_fig08_bandwidth_sweep_contains_the_fig08_cases(m) -> None:
     r = CASES["fig08_bandwidth"].run()
     i = list(r.data["f_vel_Hz"]).index(r.metrics["f_vel_design_Hz"])
     for side, case in (("free", "fig08_step_free"), ("servo", "fig08_step_servo")):
-        assert r.data[f"overshoot_{side}"][i] == pytest.approx(m[case]["overshoot_pct"], rel=1e-9)
-        assert r.data[f"transient_rms_{side}"][i] == pytest.approx(
+        assert r.data[f"overshoot_{side}_pct"][i] == pytest.approx(
+            m[case]["overshoot_pct"], rel=1e-9
+        )
+        assert r.data[f"transient_rms_{side}_Nm"][i] == pytest.approx(
             m[case]["transient_rms_error_Nm"], rel=1e-9
         )
-    added = r.data["overshoot_servo"] - r.data["overshoot_free"]
+    added = r.data["overshoot_servo_pct"] - r.data["overshoot_free_pct"]
     assert r.metrics["added_overshoot_max_pct"] == max(added)
     assert r.metrics["added_overshoot_design_pct"] == pytest.approx(
         m["fig08_step_servo"]["overshoot_pct"] - m["fig08_step_free"]["overshoot_pct"], rel=1e-9

@@ -214,9 +214,9 @@ def plot_fig08_bandwidth(sweep: CaseResult, *, ax: AxesLike = None) -> Figure:
     f = d["f_vel_Hz"]
     fig, axes = subplots(ax, (2, 1), (8, 6), sharex=True, margins=SHARED_X)
     a, b = axes[:, 0]
-    for panel, q in ((a, "overshoot"), (b, "transient_rms")):
-        panel.semilogx(f, d[f"{q}_free"], marker="o", label="without load-side servo", **MAIN)
-        panel.semilogx(f, d[f"{q}_servo"], marker="s", label="with load-side servo", **OTHER)
+    for panel, q in ((a, "overshoot_{}_pct"), (b, "transient_rms_{}_Nm")):
+        panel.semilogx(f, d[q.format("free")], marker="o", label="without load-side servo", **MAIN)
+        panel.semilogx(f, d[q.format("servo")], marker="s", label="with load-side servo", **OTHER)
         panel.axvline(sweep.metrics["f_vel_design_Hz"], label="default design", **REF)
         panel.set_xticks(f, [f"{x:.0f}" for x in f])
         panel.set_xticks([], minor=True)
@@ -482,7 +482,12 @@ def plot_case(res: CaseResult, *, ax: AxesLike = None) -> Figure:
     ax : Axes, optional
         Where to draw: 1 Axes for a data-only case, 2 for a trace (default: a new figure).
     """
-    own = {"fig04_frf": plot_fig04_05, "fig06_backlash": plot_fig06, "fig16_models": plot_fig16}
+    own = {
+        "fig04_frf": plot_fig04_05,
+        "fig06_backlash": plot_fig06,
+        "fig08_bandwidth": plot_fig08_bandwidth,
+        "fig16_models": plot_fig16,
+    }
     if res.name in own:
         return own[res.name](res, ax=ax)
     if not res.traces:

@@ -79,10 +79,10 @@ def _make(name: str, servo: bool) -> Case:
     )
 
 
-_SWEEP_KEYS = {
-    "overshoot": "overshoot_pct",
-    "transient_rms": "transient_rms_error_Nm",
-    "settling": "settling_time_s",
+_SWEEP_KEYS = {  # data array prefix -> (metric of the step, unit suffix)
+    "overshoot": ("overshoot_pct", "pct"),
+    "transient_rms": ("transient_rms_error_Nm", "Nm"),
+    "settling": ("settling_time_s", "s"),
 }
 
 
@@ -97,18 +97,18 @@ def _run_bandwidth(params: PlantParams, s: dict[str, Any]) -> DataResult:
     ratio = d0.f_dob_Hz / d0.f_vel_Hz
     f_vel = _bandwidths(params, s)
     data: dict[str, np.ndarray] = {"f_vel_Hz": f_vel}
+    _, ref = step_case_ref(s, d0.dt)
     for servo in (False, True):
         rows = []
         for f in f_vel:
             design = d0.replace(f_vel_Hz=float(f), f_dob_Hz=min(float(f) * ratio, 0.45 / d0.dt))
-            t, ref = step_case_ref(s, design.dt)
             tr = run_loop(params, {**s, "servo": servo}, design, ref)
             rows.append(step_metrics(tr, s["t_step_s"], s["amplitude_Nm"]))
         side = "servo" if servo else "free"
-        for q, key in _SWEEP_KEYS.items():
-            data[f"{q}_{side}"] = np.array([r[key] for r in rows])
-    added_os = data["overshoot_servo"] - data["overshoot_free"]
-    added_rms = data["transient_rms_servo"] - data["transient_rms_free"]
+        for q, (key, unit) in _SWEEP_KEYS.items():
+            data[f"{q}_{side}_{unit}"] = np.array([r[key] for r in rows])
+    added_os = data["overshoot_servo_pct"] - data["overshoot_free_pct"]
+    added_rms = data["transient_rms_servo_Nm"] - data["transient_rms_free_Nm"]
     i_max = int(np.argmax(added_os))
     i_design = int(np.argmin(np.abs(f_vel - d0.f_vel_Hz)))
     metrics = {
@@ -122,8 +122,8 @@ def _run_bandwidth(params: PlantParams, s: dict[str, Any]) -> DataResult:
         "f_vel_at_max_added_overshoot_Hz": float(f_vel[i_max]),
         "added_transient_rms_max_Nm": float(np.max(added_rms)),
         "f_vel_at_max_added_transient_rms_Hz": float(f_vel[int(np.argmax(added_rms))]),
-        "overshoot_free_lowest_pct": float(data["overshoot_free"][0]),
-        "overshoot_free_highest_pct": float(data["overshoot_free"][-1]),
+        "overshoot_free_lowest_pct": float(data["overshoot_free_pct"][0]),
+        "overshoot_free_highest_pct": float(data["overshoot_free_pct"][-1]),
     }
     data["added_overshoot_pct"] = added_os
     data["added_transient_rms_Nm"] = added_rms
@@ -166,8 +166,8 @@ def _why_fig08(m: Metrics, params: PlantParams) -> str:
     added = servo["transient_rms_error_Nm"] - free["transient_rms_error_Nm"]
     text = (
         f"The servo adds {quantity(added)} RMS to the transient error, less than the "
-        f"{quantity(TORQUE_NOISE_NM)} the bench's torque sensor resolves: the inner loop of "
-        "the default design rejects most of the load-side disturbance the servo injects."
+        f"{quantity(TORQUE_NOISE_NM)} the bench's torque sensor resolves: with the default "
+        "design the servo's load-side disturbance barely reaches T_s over the transient."
     )
     if BANDWIDTH in m:
         b = m[BANDWIDTH]
