@@ -301,3 +301,61 @@ def test_whole_signal_filtering_equals_the_per_sample_kernel_bit_for_bit(block) 
     state = block.initial_state()
     per_sample = np.array([block.step(state, uk) for uk in u])
     np.testing.assert_array_equal(block.simulate(u), per_sample)
+
+
+# --------------------------------------------------------------------------- prewarping
+
+PREWARP_DT = 5e-4
+
+
+def _gain(block, f_Hz: float) -> float:
+    return float(abs(block.to_control()(np.exp(2j * math.pi * f_Hz * PREWARP_DT))))
+
+
+def test_prewarped_low_pass_is_minus_3_dB_at_its_cutoff() -> None:
+    """Reference: the continuous 1/(s/w + 1), |H(j w)| = 1/sqrt(2).
+
+    Without prewarping Tustin moves the -3 dB point of a 400 Hz filter at 2 kHz to
+    atan(pi f dt)/(pi dt) = 357 Hz (the issue's "effectively 357 Hz").
+    """
+    f = 400.0
+    assert _gain(LowPass1(f, PREWARP_DT, prewarp=True), f) == pytest.approx(2**-0.5, rel=1e-12)
+    f_eff = math.atan(math.pi * f * PREWARP_DT) / (math.pi * PREWARP_DT)
+    assert f_eff == pytest.approx(357.1, abs=0.1)
+    assert _gain(LowPass1(f, PREWARP_DT), f_eff) == pytest.approx(2**-0.5, rel=1e-12)
+
+
+def test_prewarping_the_corner_keeps_the_model_s_low_frequency_gain() -> None:
+    """Q (J s + D) with Q prewarped at 400 Hz: the corner moves, J s stays exact below it.
+
+    Reference: the continuous J 2 pi f at 1 Hz (Q = 1 there to 1e-5). Prewarping the whole
+    product instead (scipy's bilinear with fs scaled) would scale J by
+    w dt/2 / tan(w dt/2) = 0.865.
+    """
+    from twoinertia.blocks import LowPassedModel
+
+    J, f = 1.05e-3, 400.0
+    for prewarp in (False, True):
+        m = LowPassedModel(J, 0.0, f, PREWARP_DT, prewarp)
+        assert _gain(m, 1.0) == pytest.approx(J * 2 * math.pi * 1.0, rel=1e-5)
+    whole = DiscreteTF((J, 0.0), (1.0 / (2 * math.pi * f), 1.0), PREWARP_DT, prewarp_Hz=f)
+    w = 2 * math.pi * f
+    ratio = (w * PREWARP_DT / 2) / math.tan(w * PREWARP_DT / 2)
+    assert _gain(whole, 1.0) / (J * 2 * math.pi) == pytest.approx(ratio, rel=1e-4)
+    assert ratio == pytest.approx(0.865, abs=1e-3)
+    # At the corner: |Q| = 1/sqrt(2) (prewarped) times the plain Tustin derivative's gain
+    # there, (2/dt) tan(w dt/2) (the model keeps the plain map at every frequency).
+    m = LowPassedModel(J, 0.0, f, PREWARP_DT, prewarp=True)
+    s_gain = 2.0 / PREWARP_DT * math.tan(w * PREWARP_DT / 2)
+    assert _gain(m, f) == pytest.approx(J * s_gain * 2**-0.5, rel=1e-12)
+
+
+def test_the_design_prewarps_the_corners_above_its_threshold() -> None:
+    from twoinertia.controller import ControllerDesign
+
+    d = ControllerDesign(f_vel_Hz=200.0, f_dob_Hz=400.0)  # default prewarp_above_Hz = 100
+    assert d.blocks["DOB"].prewarp and d.blocks["Q_FF"].prewarp
+    assert not d.blocks["RFOB"].prewarp and not d.blocks["PD"].prewarp
+    off = d.replace(prewarp_above_Hz=None)
+    assert not off.blocks["DOB"].prewarp
+    assert not np.array_equal(off.coef, d.coef)

@@ -6,7 +6,7 @@ import pytest
 from twoinertia import PlantParams
 from twoinertia.analysis import loop_report
 from twoinertia.blocks import LowPass1
-from twoinertia.controller import ControllerDesign
+from twoinertia.controller import ControllerDesign, controller_step
 from twoinertia.design import design_controller, evaluate_design
 from twoinertia.engine import LoadServo, simulate
 from twoinertia.errors import DesignError
@@ -99,3 +99,33 @@ def test_realtime_step_reproduces_the_simulated_controller(design):
     np.testing.assert_allclose(T, tr.extra["T_M_cmd"], rtol=0, atol=1e-12)
     rt.reset()
     assert rt.step(0.0, 0.0, 0.0) == 0.0
+
+
+@pytest.mark.parametrize("delay", [False, True], ids=["no-delay", "delay"])
+def test_observers_and_anti_windup_use_the_torque_applied_over_the_last_period(delay):
+    """Analytic one-step case: at rest, omega = 0, a saturating step reference.
+
+    The command u_k is applied over [t_k, t_k+1) without delay and over
+    [t_k+1, t_k+2) with it, so the torque that acted over the last period is
+    u_{k-1} or u_{k-2}. Reference: the RFOB block stepped alone with that input
+    sequence, and the PI block stepped with the saturation flags of the same
+    applied torques; the controller's T_s_hat and dw_fb must equal them exactly.
+    """
+    from twoinertia.controller import OUT
+
+    d = ControllerDesign(nominal=P0, f_vel_Hz=50.0, f_dob_Hz=50.0, T_max=0.05, delay=delay)
+    state = d.initial_state()
+    u, T_s_hat, dw_fb = [], [], []
+    for _ in range(8):
+        u.append(controller_step(d.coef, state, 0.0, 0.0, 1.0, 0.0))
+        T_s_hat.append(state[OUT["T_s_hat"]])
+        dw_fb.append(state[OUT["dw_fb"]])
+    lag = 2 if delay else 1
+    applied = [0.0] * lag + u[:-lag]
+    rfob, s = d.blocks["RFOB"], d.blocks["RFOB"].initial_state()
+    np.testing.assert_array_equal(T_s_hat, [rfob.step(s, a, 0.0) for a in applied])
+    sat = [0] * lag + [int(np.sign(v)) if abs(v) >= d.T_max else 0 for v in u[:-lag]]
+    pi, ps = d.blocks["PI"], d.blocks["PI"].initial_state()
+    expected = [pi.step(ps, 1.0 - th, f) for th, f in zip(T_s_hat, sat, strict=True)]
+    np.testing.assert_array_equal(dw_fb, expected)
+    assert all(abs(v) == d.T_max for v in u)  # every command saturates

@@ -57,3 +57,45 @@ def test_bad_observer_rejected(kw):
     base.update(kw)
     with pytest.raises(ParameterError, match="RFOB"):
         TorqueObserver(**base)
+
+
+# --------------------------------------------------------------------------- LDOB lag matching
+
+
+def _ldob_ramp_bias(match: bool, slope: float = 20.0, n: int = 4000) -> float:
+    """Steady d_L_hat of the LDOB on a torque ramp with no load disturbance.
+
+    The load J_L domega_L/dt = T_s - D_L omega_L is driven by T_s = slope * t
+    (exact ZOH), T_Lm = 0, d_L = 0; the RFOB's estimate is T_s through its own
+    Q_RFOB (the LDOB's input in the controller). The true d_L is 0.
+    """
+    from twoinertia.blocks import LowPass1
+    from twoinertia.observers import LoadDisturbanceObserver
+
+    a, b = _one_inertia_zoh()
+    f_rfob = 50.0
+    ldob = LoadDisturbanceObserver(J, D, 20.0, DT, match_Hz=f_rfob if match else None)
+    t = np.arange(n) * DT
+    T_s = slope * t
+    T_s_hat = LowPass1(f_rfob, DT).simulate(T_s)
+    s = ldob.initial_state()
+    omega, est = 0.0, np.nan
+    for k in range(n):
+        # omega[k] results from T_s over [t_{k-1}, t_k): the torque of the previous sample.
+        est = ldob.step(s, T_s_hat[k], 0.0, omega)
+        omega = a * omega + b[0] * T_s[k]
+    return float(est)
+
+
+def test_ldob_lag_matching_removes_the_steady_bias_of_a_ramp() -> None:
+    """Without matching the LDOB compares a Q_RFOB-lagged T_s_hat with an unlagged J_L s omega_L:
+    on a ramp of slope a it reports d_L = -tau_RFOB a (closed form, tau = 1/(2 pi 50 Hz)).
+    Lag-matched, only the half-sample of the discrete pairing remains, a dt/2 (the Tustin
+    derivative of the ZOH-driven velocity is the mean torque of the last period, which lags
+    the sampled T_s by half a sample); 20 times smaller here."""
+    slope = 20.0
+    tau = 1.0 / (2 * np.pi * 50.0)
+    unmatched = _ldob_ramp_bias(False, slope)
+    matched = _ldob_ramp_bias(True, slope)
+    assert unmatched == pytest.approx((DT / 2 - tau) * slope, rel=0.02)
+    assert matched == pytest.approx(DT / 2 * slope, rel=0.02)
