@@ -91,6 +91,7 @@ from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams, check_nonnegative, check_positive
 
 __all__ = [
+    "MEANING",
     "FaultCode",
     "Supervisor",
     "check_inputs",
@@ -127,7 +128,7 @@ class FaultCode(enum.IntFlag):
     COMMAND_NONFINITE = COMMAND_NONFINITE
 
 
-_MEANING = {
+MEANING = {
     FaultCode.DROPPED: "the sample was flagged as not received",
     FaultCode.THETA_M_NONFINITE: "theta_M is not finite",
     FaultCode.THETA_L_NONFINITE: "theta_L is not finite",
@@ -139,6 +140,7 @@ _MEANING = {
     FaultCode.THETA_M_STUCK: "theta_M stayed on one count while the motor had to move",
     FaultCode.COMMAND_NONFINITE: "the controller computed a non-finite command",
 }
+"""What each `FaultCode` bit means, one line each."""
 
 
 def describe(code: int) -> str:
@@ -149,7 +151,7 @@ def describe(code: int) -> str:
     code : int
         A fault code (`FaultCode` bits).
     """
-    parts = [f"{flag.name} ({text})" for flag, text in _MEANING.items() if int(code) & flag]
+    parts = [f"{flag.name} ({text})" for flag, text in MEANING.items() if int(code) & flag]
     return "; ".join(parts)
 
 

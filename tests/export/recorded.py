@@ -45,6 +45,7 @@ class Recording:
     ``angles``: the controller saw the encoder readings ``theta_M``, ``theta_L``
     (and estimated the velocities); otherwise the velocities ``omega_M``, ``omega_L``.
     ``trace``: the case's closed-loop run (None for a variant) on the true ``plant``.
+    ``valid``: per sample, whether it was received (None: all were; angles only).
     """
 
     name: str
@@ -59,6 +60,7 @@ class Recording:
     T_M_cmd: np.ndarray = field(repr=False)
     trace: Trace | None = field(default=None, repr=False, compare=False)
     plant: PlantParams = PLANT
+    valid: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def n(self) -> int:
@@ -141,9 +143,19 @@ def python_run(rec: Recording) -> PythonRun:
         cfg = design.sensors()
         sc, ss, buf = cfg.coefficients(design.dt), cfg.initial_state(), np.zeros(8)
         vstate, omega = np.empty((n, ss.size)), np.empty((n, 2))
+        valid = np.ones(n, bool) if rec.valid is None else rec.valid
         for k in range(n):
             T_M[k] = rt_step(
-                sc, ss, coef, cs, buf, rec.theta_M[k], rec.theta_L[k], rec.T_ref[k], rec.T_Lm[k]
+                sc,
+                ss,
+                coef,
+                cs,
+                buf,
+                rec.theta_M[k],
+                rec.theta_L[k],
+                rec.T_ref[k],
+                rec.T_Lm[k],
+                1.0 if valid[k] else 0.0,
             )
             state[k], vstate[k], omega[k] = cs, ss, buf[6:8]
         return PythonRun(T_M, state, vstate, omega)

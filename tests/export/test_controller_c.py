@@ -3,18 +3,19 @@
 Reference: the compiled Python step (`twoinertia.controller.controller_step`,
 and `twoinertia.realtime.rt_step` from the encoder angles, as
 `RealTimeController.step` runs it) on input sequences recorded from the
-reproduction cases (`recorded.record`: reversals of Figs. 9, 13 and 17,
-the LTC disturbance steps of Figs. 10 and 15, the bench's 5 N m limit hit
-with the FF at 100 Hz, the inverse dead zone and the sigmoid, with the
-one-sample delay alignment of the bench runs and without it in the ideal
-runs), plus variants of the design on the same inputs (switches, the delay
-alignment on the velocity path, a low torque limit, the backward-difference
-estimator, a NaN input). The issue asks for max |T_M_C - T_M_Python| <= 1e-12
-T_max and equal internal outputs; the C code performs the same IEEE
+reproduction cases (`recorded.record`: reversals of Figs. 9, 13 and 17, the LTC
+disturbance steps of Figs. 10 and 15, the bench's 5 N m limit hit with the FF
+at 100 Hz, the inverse dead zone and the sigmoid, with the one-sample delay
+alignment of the bench runs and without it in the ideal runs), plus variants of
+the design on the same inputs (switches, the delay alignment on the velocity
+path, a low torque limit, the backward-difference estimator, a NaN input), and
+encoder faults on the bench inputs (NaN, jump, stuck, a dropped sample) through
+the supervised angle entry point. The issue asks for max |T_M_C - T_M_Python|
+<= 1e-12 T_max and equal internal outputs; the C code performs the same IEEE
 operations in the same order on the same doubles, so the tests require more:
 T_M and the whole state vector (every filter state, register and internal
-output: T_s_hat, d_L_hat, d_M_hat, omega_M*, dw_ff, dw_fb, T_s*) equal bit
-for bit after every sample.
+output: T_s_hat, d_L_hat, d_M_hat, omega_M*, dw_ff, dw_fb, T_s*) equal bit for
+bit after every sample.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ import pytest
 
 from export.recorded import PythonRun, Recording, python_run, record
 from twoinertia.compensation import tune_K_sig
-from twoinertia.controller import COEF, OUT, STATE, ControllerDesign
+from twoinertia.controller import COEF, FAULT_CODE, FAULT_LATCHED, OUT, STATE, ControllerDesign
 from twoinertia.errors import ParameterError
 from twoinertia.export import controller_c
 from twoinertia.export.controller_c import (
@@ -42,6 +43,7 @@ from twoinertia.export.controller_c import (
     write_controller_c,
 )
 from twoinertia.sensors import VelocityEstimator
+from twoinertia.supervisor import FaultCode
 
 SIGNALS = tuple(OUT)  # the internal outputs, each a slot of the state
 MIN_AT_LIMIT = 5  # samples at the torque limit for a case that exercises the anti-windup
@@ -74,8 +76,12 @@ class CController:
         vstate = np.empty((n, len(st.velocity)))
         omega = np.empty((n, 2))
         s_buf, v_buf = self.ffi.buffer(st.s), self.ffi.buffer(st.velocity)
+        valid = np.ones(n, bool) if rec.valid is None else rec.valid
         for k in range(n):
-            T_M[k] = step(ctrl, st, float(a[k]), float(b[k]), float(rec.T_ref[k]), rec.T_Lm[k])
+            extra = (int(valid[k]),) if rec.angles else ()  # valid: the sample was received
+            T_M[k] = step(
+                ctrl, st, float(a[k]), float(b[k]), float(rec.T_ref[k]), rec.T_Lm[k], *extra
+            )
             state[k] = np.frombuffer(s_buf, dtype=np.float64)
             vstate[k] = np.frombuffer(v_buf, dtype=np.float64)
             omega[k] = (st.omega_M_hat, st.omega_L_hat)
@@ -190,6 +196,48 @@ def test_c_controller_equals_python_bit_for_bit(c_controller, case: str) -> None
         assert case == "fig09_nan_omega_M" and np.isnan(py.T_M[1500:]).all()
     else:
         assert np.all(np.isfinite(py.state))
+
+
+# --------------------------------------------------------------------------- the supervisor
+
+K_FAULT = 1500  # 0.75 s into the Fig. 13 bench sine, between two reversals
+Q20 = 2.0 * math.pi / 2**20
+
+
+def _bench_fault(kind: str) -> Recording:
+    """The Fig. 13 bench recording's encoder readings with one fault from ``K_FAULT``."""
+    rec = record("fig13_sine_invdz_bench")
+    th_M, valid = rec.theta_M.copy(), None
+    if kind == "nan_theta_M":
+        th_M[K_FAULT] = math.nan
+    elif kind == "jump_theta_M":
+        th_M[K_FAULT:] += 4096 * Q20
+    elif kind == "stuck_theta_M":  # at 0.3 s the motor is slow: the stuck test, not the jump
+        th_M[600:] = th_M[600]
+    elif kind == "dropped":
+        valid = np.ones(rec.n, bool)
+        valid[K_FAULT] = False
+    return replace(rec, name=f"fig13_{kind}", theta_M=th_M, valid=valid, trace=None)
+
+
+FAULTS = {
+    "nan_theta_M": FaultCode.THETA_M_NONFINITE | FaultCode.OMEGA_NONFINITE,
+    "jump_theta_M": FaultCode.THETA_M_JUMP,
+    "stuck_theta_M": FaultCode.THETA_M_STUCK,
+    "dropped": FaultCode.DROPPED,
+}
+
+
+@pytest.mark.parametrize("kind", list(FAULTS))
+def test_c_supervisor_equals_python_bit_for_bit_under_faults(c_controller, kind: str) -> None:
+    """Encoder faults through ``step_angles``: the same latch, code, safe stop and state."""
+    rec = _bench_fault(kind)
+    py = python_run(rec)
+    c = c_controller(rec.design).run(rec)
+    diffs = max_differences(c, py)
+    assert all(v == 0.0 for v in diffs.values()), f"{rec.name}: max |C - Python| {diffs}"
+    assert py.state[-1, FAULT_LATCHED] == 1.0 and py.state[-1, FAULT_CODE] == FAULTS[kind]
+    assert np.all(np.isfinite(py.T_M)) and py.T_M[-1] == 0.0  # stopped: hold, ramp, zero
 
 
 # --------------------------------------------------------------------------- the source

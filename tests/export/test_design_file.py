@@ -3,7 +3,8 @@
 Reference: the `ControllerDesign` written out; read back it must compare equal
 and give the same coefficient vector bit for bit (the C export is generated
 from that vector), over designs that use every kind of value (inf limit,
-prewarp never, sigmoid, LTC, each velocity estimator). Bad files raise one
+prewarp never, sigmoid, LTC, each velocity estimator, a supervisor of its own
+and none). Bad files raise one
 `ParameterError` naming the file and the key.
 """
 
@@ -21,6 +22,7 @@ from twoinertia.errors import ParameterError
 from twoinertia.export.design_file import design_from_mapping, load_design, save_design
 from twoinertia.params import PlantParams
 from twoinertia.sensors import VelocityEstimator
+from twoinertia.supervisor import Supervisor
 
 DESIGNS = {
     "default": ControllerDesign(),
@@ -30,6 +32,10 @@ DESIGNS = {
     "prewarp-never-backward": ControllerDesign(
         prewarp_above_Hz=None, velocity=VelocityEstimator("backward"), feedforward=False
     ),
+    "own-supervisor": ControllerDesign(
+        supervisor=Supervisor(omega_max=300.0, encoder_bits=16, count_margin=2, hold_s=0.02)
+    ),
+    "supervisor-off": ControllerDesign(supervisor=Supervisor(enabled=False)),
     "ideal-other-plant": ControllerDesign(
         nominal=PlantParams(K=150.0, eps=3e-3, c_contact=0.01),
         velocity=VelocityEstimator("ideal"),
@@ -84,6 +90,8 @@ def _toml(tmp_path: Path, text: str) -> Path:
         ("[nominal]\nJ_M = -1.0", "J_M must be > 0"),
         ('[velocity]\nmethod = "kalman"', "velocity must be one of"),
         ("[velocity]\ncutoff = 5.0", "unknown key(s) ['cutoff'] in [velocity]"),
+        ("[supervisor]\nhold = 0.1", "unknown key(s) ['hold'] in [supervisor]"),
+        ("[supervisor]\nencoder_bits = 20.5", "encoder_bits must be an integer"),
         ("nominal = 3", "nominal must be a table"),
         ("dt = ", "malformed TOML"),
     ],

@@ -1,14 +1,19 @@
 """C99 source of the Fig. 7 controller: ``twoinertia_controller.h`` and ``twoinertia_controller.c``.
 
-The C code is a port of `twoinertia.controller.controller_step` and the kernels
-it calls (`twoinertia.blocks.tf2_step`, `pi_step`, `twoinertia.observers`,
-`twoinertia.compensation.compensate_scalar`) over the very coefficient vector
-the compiled Python step reads, `ControllerDesign.coef`, written as exact
-double literals. One source of truth: the offsets of the blocks in that vector
-and in the state vector are the layouts `twoinertia.controller.COEF` and
-`STATE`, emitted as C constants; the velocity estimator of the real-time API
-(`twoinertia.realtime`, `twoinertia.sensors.sense`) is a second entry point on
-the encoder angles with the design's `VelocityEstimator` coefficients.
+The C code is a port of `twoinertia.controller.controller_step`,
+`twoinertia.controller.supervised_step` and the kernels they call
+(`twoinertia.blocks.tf2_step`, `pi_step`, `twoinertia.observers`,
+`twoinertia.compensation.compensate_scalar`, `twoinertia.supervisor`) over the
+very coefficient vector the compiled Python step reads,
+`ControllerDesign.coef`, written as exact double literals. One source of truth:
+the offsets of the blocks in that vector and in the state vector are the
+layouts `twoinertia.controller.COEF` and `STATE`, emitted as C constants; the
+velocity estimator of the real-time API (`twoinertia.realtime`,
+`twoinertia.sensors.sense`) is a second entry point on the encoder angles with
+the design's `VelocityEstimator` coefficients, supervised as
+`twoinertia.realtime.rt_step` is. The supervisor's own coefficient and state
+entries (`twoinertia.supervisor.COEF`, ``STATE``) and its fault bits are
+emitted from its layouts too (``SC_<NAME>``, ``SS_<NAME>``, ``FAULT_<NAME>``).
 
 The C step implements the blocks named in `PORTED_COEF` and `PORTED_STATE`; a
 design whose layouts have other parts (a block added to the Python step)
@@ -31,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from twoinertia import __version__
+from twoinertia import supervisor as sup
 from twoinertia.blocks import Layout
 from twoinertia.compensation import COMP_INVERSE_DEAD_ZONE, COMP_NONE, COMP_SIGMOID
 from twoinertia.controller import COEF, STATE, ControllerDesign
@@ -65,6 +71,7 @@ _COEF_TEXT = {
     "inv_K": "torque -> torsion angle, 1/K_n [rad/(N m)]",
     "comp": "inverse backlash model: [code, eps [rad], K_sig [rad], a [1/rad]]",
     "options": "switches: [ff_on, fb_on, ltc, T_max [N m], delay]",
+    "supervisor": "fault supervisor: thresholds and safe stop (twoinertia.supervisor.COEF)",
 }
 PORTED_COEF = tuple(_COEF_TEXT)
 """The coefficient blocks the C step implements, in `COEF` order."""
@@ -87,8 +94,42 @@ PORTED_STATE = (
     "dw_ff",
     "dw_fb",
     "T_s_ref",
+    "supervisor",
 )
 """The state parts the C step implements, in `STATE` order."""
+PORTED_SUPERVISOR = (
+    (
+        "enabled",
+        "step_max",
+        "J_T",
+        "J_K",
+        "J_D",
+        "J_0",
+        "lo",
+        "K_hi",
+        "F_0",
+        "stuck",
+        "n_hold",
+        "n_ramp",
+    ),
+    (
+        "latched",
+        "code",
+        "age",
+        "T_hold",
+        "seen",
+        "theta_M1",
+        "theta_L1",
+        "inc_M1",
+        "dtheta1",
+        "dtheta2",
+        "T_last1",
+        "stuck_n",
+        "stuck_F",
+        "stuck_sign",
+    ),
+)
+"""The supervisor's coefficient and state entries the C kernels use, in layout order."""
 
 # The switches of the "options" block, in the order ControllerDesign packs them; each is
 # checked against the design's own fields when the source is generated.
@@ -130,6 +171,12 @@ def _check_ported(design: ControllerDesign) -> None:
             f"the design's options {opt.tolist()} are not {list(_OPTIONS)} = {list(expected)}; "
             "the option order of twoinertia.controller changed: update _OPTIONS"
         )
+    if (sup.COEF.names, sup.STATE.names) != PORTED_SUPERVISOR:
+        raise ParameterError(
+            f"the supervisor's layouts {list(sup.COEF.names)}, {list(sup.STATE.names)} differ "
+            "from the ones the C template implements; port them to "
+            "twoinertia/export/templates/twoinertia_controller.c"
+        )
     if SensorConfig.initial_state().size != _VELOCITY_STATE.size:
         raise ParameterError(
             f"twoinertia.sensors.sense has {SensorConfig.initial_state().size} state entries, "
@@ -161,17 +208,35 @@ def _layouts() -> dict[str, str]:
         for n in _VELOCITY_STATE.names
     ]
     short += [
+        f"#define SC_{_c_name(n)} {sup.COEF.offset(n)} /* supervisor coefficient: {n} */"
+        for n in sup.COEF.names
+    ]
+    short += [
+        f"#define SS_{_c_name(n)} {sup.STATE.offset(n)} /* supervisor state: {n} */"
+        for n in sup.STATE.names
+    ]
+    short += [f"#define FAULT_{f.name} {_PREFIX}FAULT_{f.name}" for f in sup.FaultCode]
+    short += [
         f"#define COMP_NONE {COMP_NONE}",
         f"#define COMP_INVERSE_DEAD_ZONE {COMP_INVERSE_DEAD_ZONE}",
         f"#define COMP_SIGMOID {COMP_SIGMOID}",
     ]
-    names = [ln.split()[1] for ln in coef + state + options + short]
+    faults = [
+        f"#define {_PREFIX}FAULT_{f.name} {int(f)} /* {text} */" for f, text in sup.MEANING.items()
+    ]
+    faults += [
+        f"#define {_PREFIX}FAULT_CODE ({_PREFIX}STATE_SUPERVISOR + {sup.STATE.offset('code')})",
+        f"#define {_PREFIX}FAULT_LATCHED ({_PREFIX}STATE_SUPERVISOR + "
+        f"{sup.STATE.offset('latched')})",
+    ]
+    names = [ln.split()[1] for ln in coef + state + options + faults + short]
     if len(set(names)) != len(names):  # two parts whose names differ only in case
         raise ParameterError(f"the controller layouts give clashing C names: {sorted(names)}")
     return {
         "coef_layout": "\n".join(coef),
         "state_layout": "\n".join(state),
         "option_layout": "\n".join(options),
+        "fault_layout": "\n".join(faults),
         "short_names": "\n".join(short),
     }
 
@@ -221,6 +286,13 @@ def design_lines(design: ControllerDesign) -> list[str]:
     prewarp = (
         "never" if design.prewarp_above_Hz is None else f"above {design.prewarp_above_Hz!r} Hz"
     )
+    sv = design.supervisor
+    supervision = (
+        f"on (angle entry points): omega_max = {sv.omega_max!r} rad/s, "
+        f"{sv.encoder_bits}-bit encoders,"
+        if sv.enabled
+        else "off"
+    )
     rows = [
         ("mode", mode),
         ("compensation", comp),
@@ -256,7 +328,17 @@ def design_lines(design: ControllerDesign) -> list[str]:
         ),
         ("switches", f"feedforward {_on(design.feedforward)}, feedback {_on(design.feedback)}"),
         ("Tustin prewarp", prewarp),
+        ("fault supervisor", supervision),
     ]
+    if sv.enabled:
+        rows += [
+            (
+                "",
+                f"model error {sv.model_error!r}, friction {sv.friction_Nm!r} N m, "
+                f"margin {sv.count_margin} counts,",
+            ),
+            ("", f"safe stop: hold {sv.hold_s!r} s, ramp to zero over {sv.ramp_s!r} s"),
+        ]
     return [f"{label:<20} {value}" for label, value in rows]
 
 
@@ -289,6 +371,7 @@ def controller_c_sources(design: ControllerDesign) -> dict[str, str]:
         coef_layout=layouts["coef_layout"],
         option_layout=layouts["option_layout"],
         state_layout=layouts["state_layout"],
+        fault_layout=layouts["fault_layout"],
         n_coef=COEF.size,
         n_state=STATE.size,
         has_estimator=int(has_estimator),

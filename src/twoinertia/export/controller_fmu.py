@@ -121,7 +121,7 @@ def controller_fmu_model(design: ControllerDesign) -> FmuModel:
             FmuVariable("theta_L", "input", "rad", "load-side encoder reading at t_k"),
         )
         call = "twoinertia_controller_step_angles(&model->coef, state, r[FMU_VR_theta_M], "
-        call += "r[FMU_VR_theta_L], r[FMU_VR_T_ref], r[FMU_VR_T_Lm])"
+        call += "r[FMU_VR_theta_L], r[FMU_VR_T_ref], r[FMU_VR_T_Lm], 1)"
     else:
         measured = (
             FmuVariable("omega_M", "input", "rad/s", "motor-side velocity at t_k"),

@@ -4,8 +4,10 @@ A design file is `ControllerDesign.to_dict` written out (TOML for a ``.toml``
 file, JSON for ``.json``): the design's settings at the top level
 (``dt``, ``f_vel_Hz``, ..., ``compensation``, ``mode``, ``T_max``, ``delay``), the
 nominal plant as the table ``nominal`` (the keys, units and unit spellings of a
-parameter file's ``[plant]``, `twoinertia.params`) and the velocity
-estimator as the table ``velocity`` (``method``, ``cutoff_Hz``)::
+parameter file's ``[plant]``, `twoinertia.params`), the velocity
+estimator as the table ``velocity`` (``method``, ``cutoff_Hz``) and the fault
+supervisor as the table ``supervisor`` (the fields of
+`twoinertia.supervisor.Supervisor`)::
 
     dt = 0.0005                # s
     f_vel_Hz = 50.2377286301916
@@ -20,6 +22,10 @@ estimator as the table ``velocity`` (``method``, ``cutoff_Hz``)::
     [velocity]
     method = "pseudo"
     cutoff_Hz = 500.0
+    [supervisor]
+    enabled = true
+    omega_max = 1000.0         # rad/s
+    ...
 
 A missing setting takes the `ControllerDesign` default; an unknown key or a
 value of the wrong type is an error naming the file and the key, and the
@@ -46,6 +52,7 @@ from twoinertia.controller import ControllerDesign
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams, params_from_mapping
 from twoinertia.sensors import VelocityEstimator
+from twoinertia.supervisor import Supervisor
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -69,7 +76,8 @@ _UNITS = {
     "T_max": "N m; inf: no limit",
     "prewarp_above_Hz": 'Hz; "none": never',
 }
-_TABLES = ("nominal", "velocity")
+_TABLES = ("nominal", "velocity", "supervisor")
+_SUPERVISOR_UNITS = {"omega_max": "rad/s", "friction_Nm": "N m", "hold_s": "s", "ramp_s": "s"}
 _DERIVED_TOL = 1e-12  # relative: K_P, tau_p and torque_pi written by save_design are exact
 _NEVER = "none"
 
@@ -173,6 +181,12 @@ def design_from_mapping(data: dict[str, Any], *, source: str = "design") -> Cont
                 f"unknown key(s) {extra} in [velocity]; known: ['method', 'cutoff_Hz']"
             )
         kwargs["velocity"] = VelocityEstimator(**velocity)
+        supervisor = _table(source, data, "supervisor")
+        known_sup = [f.name for f in fields(Supervisor)]
+        extra = sorted(set(supervisor) - set(known_sup))
+        if extra:
+            raise ParameterError(f"unknown key(s) {extra} in [supervisor]; known: {known_sup}")
+        kwargs["supervisor"] = Supervisor(**supervisor)
         design = ControllerDesign(**kwargs)
     except (ParameterError, TypeError) as exc:
         msg = str(exc)
@@ -245,6 +259,11 @@ def design_to_toml(design: ControllerDesign, comments: list[str] | None = None) 
     lines += [f"{k} = {float(v)!r}  # {units[k]}" for k, v in d["nominal"].items()]
     lines += ["", "[velocity]"]
     lines += [f"{k} = {_toml_value(v)}" for k, v in d["velocity"].items()]
+    lines += ["", "# the fault supervisor (twoinertia.supervisor)", "[supervisor]"]
+    for k, v in d["supervisor"].items():
+        unit = f"  # {_SUPERVISOR_UNITS[k]}" if k in _SUPERVISOR_UNITS else ""
+        text = repr(v) if isinstance(v, int) and not isinstance(v, bool) else _toml_value(v)
+        lines.append(f"{k} = {text}{unit}")
     lines += ["", "[torque_pi]  # derived (checked on reading)"]
     lines += [f"{k} = {float(v)!r}" for k, v in d["torque_pi"].items()]
     return "\n".join(lines) + "\n"

@@ -3,9 +3,10 @@
  * twoinertia $version; see twoinertia_controller.h for the design, the equations, the
  * units and the timing convention.
  *
- * A port of twoinertia.controller.controller_step and the kernels it calls
- * (twoinertia.blocks, observers, compensation, sensors): the same coefficient vector,
- * the same operations in the same order, so the results are the Python ones bit for bit.
+ * A port of twoinertia.controller.controller_step, supervised_step and the kernels they
+ * call (twoinertia.blocks, observers, compensation, supervisor, sensors): the same
+ * coefficient vector, the same operations in the same order, so the results are the
+ * Python ones bit for bit.
  */
 #include "twoinertia_controller.h"
 
@@ -145,6 +146,158 @@ static double compensate(const double *c, double x)
     }
 }
 
+/* ---------------------------------------------------------------- the fault supervisor */
+
+/* Python's max and min of two or three doubles (NaN never reaches them). */
+static double max2(double a, double b)
+{
+    return b > a ? b : a;
+}
+
+static double max3(double a, double b, double c)
+{
+    return max2(max2(a, b), c);
+}
+
+static double min2(double a, double b)
+{
+    return b < a ? b : a;
+}
+
+/* supervisor._nonfinite_code: the bits of a dropped sample and of non-finite inputs. */
+static int nonfinite_code(const double *y, double T_ref, double T_Lm, double valid)
+{
+    int code = 0;
+    if (valid == 0.0) {
+        code |= FAULT_DROPPED;
+    }
+    if (!isfinite(y[0])) {
+        code |= FAULT_THETA_M_NONFINITE;
+    }
+    if (!isfinite(y[1])) {
+        code |= FAULT_THETA_L_NONFINITE;
+    }
+    if (!(isfinite(y[2]) && isfinite(y[3]))) {
+        code |= FAULT_OMEGA_NONFINITE;
+    }
+    if (!(isfinite(T_ref) && isfinite(T_Lm))) {
+        code |= FAULT_REFERENCE_NONFINITE;
+    }
+    return code;
+}
+
+/* supervisor._stuck: a period without a count change of theta_M while the model
+ * guarantees motion; the window of one push sign and its smallest push F. */
+static int stuck(const double *c, double *s, double dth, double T_last)
+{
+    const double push = c[SC_LO] * T_last;
+    double F = push - c[SC_K_HI] * max3(dth, s[SS_DTHETA1], 0.0) - c[SC_F_0];
+    double sign = 1.0;
+    double h;
+    if (!(F > 0.0)) {
+        F = -push - c[SC_K_HI] * max3(-dth, -s[SS_DTHETA1], 0.0) - c[SC_F_0];
+        sign = -1.0;
+        if (!(F > 0.0)) {
+            s[SS_STUCK_N] = 0.0;
+            return 0;
+        }
+    }
+    if (s[SS_STUCK_N] > 0.0 && sign == s[SS_STUCK_SIGN]) {
+        s[SS_STUCK_N] += 1.0;
+        s[SS_STUCK_F] = min2(s[SS_STUCK_F], F);
+    } else {
+        s[SS_STUCK_N] = 1.0;
+        s[SS_STUCK_F] = F;
+        s[SS_STUCK_SIGN] = sign;
+    }
+    h = floor(0.5 * s[SS_STUCK_N]);
+    if (s[SS_STUCK_F] * h * h >= c[SC_STUCK]) {
+        return FAULT_THETA_M_STUCK;
+    }
+    return 0;
+}
+
+/* supervisor.check_inputs: the failed checks of sample k (0: none); the history
+ * advances on a good sample. y = [theta_M, theta_L, omega_M, omega_L]. */
+static int check_inputs(const double *c, double *s, const double *y, double T_ref,
+                        double T_Lm, double valid, double T_last)
+{
+    const double th_M = y[0];
+    const double th_L = y[1];
+    /* x - x is 0 for a finite x and NaN otherwise: one test for the six inputs */
+    const double zero = (th_M - th_M) + (th_L - th_L) + (y[2] - y[2]) + (y[3] - y[3]);
+    double dth, seen, inc_M, inc_M1, bound;
+    int code = 0;
+    if (valid == 0.0 || !((zero + (T_ref - T_ref) + (T_Lm - T_Lm)) == 0.0)) {
+        return nonfinite_code(y, T_ref, T_Lm, valid);
+    }
+    dth = th_M - th_L;
+    seen = s[SS_SEEN];
+    if (seen >= 1.0) {
+        inc_M = th_M - s[SS_THETA_M1];
+        if (fabs(inc_M) > c[SC_STEP_MAX]) {
+            code |= FAULT_THETA_M_OVERSPEED;
+        }
+        if (fabs(th_L - s[SS_THETA_L1]) > c[SC_STEP_MAX]) {
+            code |= FAULT_THETA_L_OVERSPEED;
+        }
+        if (seen >= 2.0) {
+            inc_M1 = s[SS_INC_M1];
+            bound = c[SC_J_T] * max2(fabs(T_last), fabs(s[SS_T_LAST1]))
+                    + c[SC_J_K] * max3(fabs(dth), fabs(s[SS_DTHETA1]), fabs(s[SS_DTHETA2]))
+                    + c[SC_J_D] * max2(fabs(inc_M), fabs(inc_M1)) + c[SC_J_0];
+            if (fabs(inc_M - inc_M1) > bound) {
+                code |= FAULT_THETA_M_JUMP;
+            }
+        }
+        if (inc_M == 0.0) {
+            code |= stuck(c, s, dth, T_last);
+        } else {
+            s[SS_STUCK_N] = 0.0;
+        }
+        if (code != 0) {
+            return code;
+        }
+        s[SS_INC_M1] = inc_M;
+        if (seen < 2.0) {
+            s[SS_SEEN] = 2.0;
+        }
+    } else {
+        s[SS_SEEN] = 1.0;
+    }
+    s[SS_THETA_M1] = th_M;
+    s[SS_THETA_L1] = th_L;
+    s[SS_DTHETA2] = s[SS_DTHETA1];
+    s[SS_DTHETA1] = dth;
+    s[SS_T_LAST1] = T_last;
+    return 0;
+}
+
+/* supervisor.latch and supervisor.safe_output: hold T_hold for n_hold samples, ramp it
+ * to zero over n_ramp samples, then zero. */
+static void latch(double *s, int code, double T_hold)
+{
+    s[SS_LATCHED] = 1.0;
+    s[SS_CODE] = (double)code;
+    s[SS_AGE] = 0.0;
+    s[SS_T_HOLD] = T_hold;
+}
+
+static double safe_output(const double *c, double *s)
+{
+    const double j = s[SS_AGE];
+    double r;
+    s[SS_AGE] = j + 1.0;
+    if (j < c[SC_N_HOLD]) {
+        return s[SS_T_HOLD];
+    }
+    r = 1.0 - (j - c[SC_N_HOLD] + 1.0) / c[SC_N_RAMP];
+    if (r > 0.0) {
+        return s[SS_T_HOLD] * r;
+    }
+    return 0.0;
+}
+
 /* ---------------------------------------------------------------- one sample of Fig. 7 */
 
 double twoinertia_controller_step(const twoinertia_controller_coef *ctrl,
@@ -206,13 +359,48 @@ double twoinertia_controller_step(const twoinertia_controller_coef *ctrl,
     return T_M;
 }
 
+/* controller.supervised_step: the supervisor's checks, then the step, or the safe stop. */
+double twoinertia_controller_step_supervised(const twoinertia_controller_coef *ctrl,
+                                             twoinertia_controller_state *state, double theta_M,
+                                             double theta_L, double omega_M, double omega_L,
+                                             double T_ref, double T_Lm, int valid)
+{
+    const double *c = ctrl->c;
+    double *s = state->s;
+    const double *sc = c + C_SUPERVISOR;
+    double *ss = s + S_SUPERVISOR;
+    double y[4];
+    y[0] = theta_M;
+    y[1] = theta_L;
+    y[2] = omega_M;
+    y[3] = omega_L;
+    if (sc[SC_ENABLED] == 0.0) {
+        return twoinertia_controller_step(ctrl, state, omega_M, omega_L, T_ref, T_Lm);
+    }
+    if (ss[SS_LATCHED] == 0.0) {
+        const double T_prev = s[S_T_M_PREV];
+        const double T_last = c[OPT_DELAY] != 0.0 ? s[S_T_M_PREV2] : T_prev;
+        int code = check_inputs(sc, ss, y, T_ref, T_Lm, valid ? 1.0 : 0.0, T_last);
+        if (code == 0) {
+            const double T_M = twoinertia_controller_step(ctrl, state, omega_M, omega_L, T_ref,
+                                                          T_Lm);
+            if (isfinite(T_M)) {
+                return T_M;
+            }
+            code = FAULT_COMMAND_NONFINITE;
+        }
+        latch(ss, code, T_prev);
+    }
+    return safe_output(sc, ss);
+}
+
 #if TWOINERTIA_CONTROLLER_HAS_ESTIMATOR
 /* sensors.sense with an estimator (the deployed controller's encoder readings are not
  * quantized again): G on each angle increment; on the first sample the estimator starts
  * at rest on the first angles (zero increments, zero filter state). */
 double twoinertia_controller_step_angles(const twoinertia_controller_coef *ctrl,
                                          twoinertia_controller_state *state, double theta_M,
-                                         double theta_L, double T_ref, double T_Lm)
+                                         double theta_L, double T_ref, double T_Lm, int valid)
 {
     double *v = state->velocity;
     if (v[V_STARTED] == 0.0) {
@@ -224,7 +412,8 @@ double twoinertia_controller_step_angles(const twoinertia_controller_coef *ctrl,
     state->omega_L_hat = tf2_step(ctrl->velocity, v + V_G_L, theta_L - v[V_THETA_L]);
     v[V_THETA_M] = theta_M;
     v[V_THETA_L] = theta_L;
-    return twoinertia_controller_step(ctrl, state, state->omega_M_hat, state->omega_L_hat, T_ref,
-                                      T_Lm);
+    return twoinertia_controller_step_supervised(ctrl, state, theta_M, theta_L,
+                                                 state->omega_M_hat, state->omega_L_hat, T_ref,
+                                                 T_Lm, valid);
 }
 #endif

@@ -51,8 +51,19 @@ $design_lines
  * has turned); the first call starts the estimator at rest on its angles. It exists
  * only when the design has an estimator (TWOINERTIA_CONTROLLER_HAS_ESTIMATOR == 1).
  *
- * Inputs must be finite: a NaN or infinite input gives a non-finite T_M and leaves
- * the filters non-finite until twoinertia_controller_reset.
+ * Fault supervision (twoinertia.supervisor, the design's Supervisor): the encoder entry
+ * points, twoinertia_controller_step_angles and twoinertia_controller_step_supervised,
+ * check every sample before the controller runs -- valid == 0 (a sample not received),
+ * a NaN or infinite input, an angle increment beyond omega_max dt, a motor-angle second
+ * difference beyond the nominal motor model, a motor encoder stuck while the model
+ * guarantees motion. On the first failed check the fault latches: the failed checks
+ * (the TWOINERTIA_CONTROLLER_FAULT_* bits) are in state.s[TWOINERTIA_CONTROLLER_FAULT_CODE],
+ * 1.0 in state.s[TWOINERTIA_CONTROLLER_FAULT_LATCHED]; the controller stops (filters,
+ * observers and integrators keep their last good values) and the command holds the last
+ * good one, then ramps to zero, then stays zero, finite and within T_max, until
+ * twoinertia_controller_reset. twoinertia_controller_step is the bare controller on
+ * velocities: a NaN or infinite input gives a non-finite T_M and leaves the filters
+ * non-finite until twoinertia_controller_reset.
  *
  * Build without -ffast-math; -ffp-contract=off keeps the results equal to the Python
  * controller in the last bit (fused multiply-adds change them by ~1e-16 relative).
@@ -64,6 +75,8 @@ $design_lines
  *     twoinertia_controller_reset(&state);                 at rest
  *     each sample: T_M = twoinertia_controller_step(&ctrl, &state, omega_M, omega_L,
  *                                                   T_ref, T_Lm);
+ *     or, from the encoders: T_M = twoinertia_controller_step_angles(&ctrl, &state,
+ *                                      theta_M, theta_L, T_ref, T_Lm, 1);
  *     latest internal signals: state.s[TWOINERTIA_CONTROLLER_STATE_T_S_HAT], ...
  */
 #ifndef TWOINERTIA_CONTROLLER_H
@@ -85,6 +98,10 @@ $option_layout
  * (previous commands and saturation flags) and the latest internal signals. */
 $state_layout
 #define TWOINERTIA_CONTROLLER_N_STATE $n_state
+
+/* The fault supervisor (twoinertia.supervisor): the bits of a fault code
+ * (twoinertia.supervisor.FaultCode) and where the code and the latch flag are in s. */
+$fault_layout
 
 /* The velocity estimator (twoinertia.sensors.VelocityEstimator): G(z) = H(z)/(1 - z^-1)
  * on the angle increments, and the state layout of twoinertia.sensors.sense. */
@@ -120,12 +137,22 @@ double twoinertia_controller_step(const twoinertia_controller_coef *ctrl,
                                   twoinertia_controller_state *state, double omega_M,
                                   double omega_L, double T_ref, double T_Lm);
 
+/* One supervised sample: encoder readings theta_M, theta_L [rad] and velocities
+ * omega_M, omega_L [rad/s] at t_k, reference and load-side motor torque [N m]; valid = 0
+ * for a sample that was not received (its inputs are ignored). The command, or after a
+ * fault the safe stop (see Fault supervision). */
+double twoinertia_controller_step_supervised(const twoinertia_controller_coef *ctrl,
+                                             twoinertia_controller_state *state, double theta_M,
+                                             double theta_L, double omega_M, double omega_L,
+                                             double T_ref, double T_Lm, int valid);
+
 #if TWOINERTIA_CONTROLLER_HAS_ESTIMATOR
-/* One sample from the encoder readings theta_M, theta_L [rad] at t_k: the velocities
- * are estimated first (state->omega_M_hat, omega_L_hat), then twoinertia_controller_step. */
+/* One sample from the encoder readings theta_M, theta_L [rad] at t_k (valid = 0: not
+ * received): the velocities are estimated first (state->omega_M_hat, omega_L_hat), then
+ * twoinertia_controller_step_supervised (as twoinertia.realtime.RealTimeController.step). */
 double twoinertia_controller_step_angles(const twoinertia_controller_coef *ctrl,
                                          twoinertia_controller_state *state, double theta_M,
-                                         double theta_L, double T_ref, double T_Lm);
+                                         double theta_L, double T_ref, double T_Lm, int valid);
 #endif
 
 #ifdef __cplusplus
