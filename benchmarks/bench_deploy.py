@@ -165,7 +165,7 @@ int main(int argc, char **argv)
         t0 = now_s();
         for (k = 0; k < n; ++k) {
             const double *u = in + 4 * k;
-            T_M[k] = twoinertia_controller_step_angles(&ctrl, &state, u[0], u[1], u[2], u[3]);
+            T_M[k] = twoinertia_controller_step_angles(&ctrl, &state, u[0], u[1], u[2], u[3], 1);
         }
         printf("%.9e\n", (now_s() - t0) / (double)n);
     }

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import shutil
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -33,10 +34,11 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from export.recorded import python_run, record
-from twoinertia.controller import OUT, controller_step
+from twoinertia.controller import FAULT_CODE, OUT, controller_step
 from twoinertia.engine import LoadServo
 from twoinertia.export.controller_fmu import build_controller_fmu
 from twoinertia.export.plant_fmu import build_plant_fmu
+from twoinertia.supervisor import FaultCode
 
 RTOL_LOOP = 1e-9  # the issue's requirement: FMU loop == twoinertia.simulate, relative
 PLANT_OUT = ("theta_M", "theta_L", "omega_M", "omega_L", "T_s")
@@ -174,6 +176,26 @@ def test_angle_input_fmu_gives_the_python_commands(slaves) -> None:
     np.testing.assert_array_equal(got[:, 1:3], ref.omega_hat)
     for i, name in enumerate(SIGNALS, start=3):
         np.testing.assert_array_equal(got[:, i], ref.state[:, OUT[name]], err_msg=name)
+
+
+def test_angle_input_fmu_stops_safely_on_an_encoder_fault(slaves) -> None:
+    """A NaN motor-encoder reading: the supervisor latches and the FMU commands the
+    Python safe stop (hold, ramp, zero), its fault code an output; no error."""
+    rec = record("fig13_sine_invdz_bench")
+    theta_M = rec.theta_M.copy()
+    theta_M[1500] = math.nan
+    ref = python_run(replace(rec, theta_M=theta_M, trace=None))
+    ctrl, dt = slaves["angles"], rec.design.dt
+    got = np.empty((rec.n, 2))
+    for k in range(rec.n):
+        ctrl.set({"theta_M": theta_M[k], "theta_L": rec.theta_L[k], "T_ref": rec.T_ref[k]})
+        ctrl.set({"T_Lm": rec.T_Lm[k]})
+        got[k] = ctrl.get(("T_M", "fault_code"))
+        ctrl.fmu.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+    np.testing.assert_array_equal(got[:, 0], ref.T_M)
+    np.testing.assert_array_equal(got[:, 1], ref.state[:, FAULT_CODE])
+    assert got[-1, 1] == FaultCode.THETA_M_NONFINITE | FaultCode.OMEGA_NONFINITE
+    assert np.all(np.isfinite(got[:, 0])) and got[-1, 0] == 0.0
 
 
 def test_outputs_are_read_without_stepping(slaves, fig09) -> None:

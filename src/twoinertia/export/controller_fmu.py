@@ -150,6 +150,14 @@ def controller_fmu_model(design: ControllerDesign) -> FmuModel:
         for side in ("M", "L"):
             outputs.append(output(f"omega_{side}_hat", "rad/s", f"estimated omega_{side} at t_k"))
             lines.append(f"    r[FMU_VR_omega_{side}_hat] = next.omega_{side}_hat;")
+        outputs.append(
+            output(
+                "fault_code",
+                "",
+                "latched fault code of the supervisor (twoinertia.supervisor.FaultCode), 0: none",
+            )
+        )
+        lines.append("    r[FMU_VR_fault_code] = s[TWOINERTIA_CONTROLLER_FAULT_CODE];")
     parameters = [
         FmuVariable(
             name,
