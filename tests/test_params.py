@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from twoinertia.limits import ENVELOPE, PlausibilityWarning
 from twoinertia.params import ParameterError, PlantParams, load_params, save_params
 
 # Provenance: Table I of the paper; eps = 6.0 mrad from Section II-C.
@@ -110,7 +112,9 @@ def test_replace_changes_one_field_and_validates() -> None:
 
 # --------------------------------------------------------------------------- TOML
 
-positive = st.floats(min_value=1e-300, max_value=1e300, allow_nan=False, allow_infinity=False)
+# The representable domain (twoinertia.limits.check_representable: rates K/J, D/J with finite,
+# normal squares) holds every combination of values within 1e-60 .. 1e60.
+positive = st.floats(min_value=1e-60, max_value=1e60, allow_nan=False, allow_infinity=False)
 nonnegative = st.one_of(st.just(0.0), positive)
 
 
@@ -126,10 +130,12 @@ nonnegative = st.one_of(st.just(0.0), positive)
 )
 def test_save_load_round_trip_is_exact(**values: float) -> None:
     p = PlantParams(**values)
-    with tempfile.TemporaryDirectory() as d:
+    with tempfile.TemporaryDirectory() as d, warnings.catch_warnings():
+        # Most drawn plants are implausible (outside limits.ENVELOPE): loaded with force.
+        warnings.simplefilter("ignore", PlausibilityWarning)
         path = Path(d) / "plant.toml"
         save_params(p, path)
-        q = load_params(path)
+        q = load_params(path, force=True)
     assert q == p
 
 
@@ -265,3 +271,70 @@ def test_uncertainty_table_round_trips_and_is_checked(tmp_path):
         assert str(bad) in str(info.value) and "\n" not in str(info.value)
     with pytest.raises(ParameterError, match="unknown uncertainty key"):
         save_params(p, path, uncertainty={"stiffness": 1.0})
+
+
+# --------------------------------------------------------------------------- limits
+
+
+@pytest.mark.parametrize(
+    ("values", "culprit"),
+    [
+        ({"K": 1e300}, "K"),  # K/J_M = 9.5e302: its square overflows
+        ({"J_M": 1e-300}, "J_M"),  # 1/J_M = 1e300
+        ({"J_L": 1e-200}, "J_L"),
+        ({"J_M": 1e300, "J_L": 1e300}, "J_M"),  # K/J = 1e-298: its square underflows
+        ({"D_L": 1e200}, "D_L"),
+    ],
+)
+def test_plants_whose_model_rates_overflow_are_refused(values: dict, culprit: str) -> None:
+    with pytest.raises(ParameterError, match=rf"^{culprit} = .*(over|under)flows") as info:
+        PlantParams(**values)
+    assert "--force" not in str(info.value)  # a hard limit: forcing cannot help
+
+
+def test_the_edge_of_the_representable_domain() -> None:
+    # Provenance: sqrt(max float) = 1.34e154; K/J just below it is kept.
+    assert PlantParams(K=1e151, J_M=1e-3, J_L=1e-3).K == 1e151
+    with pytest.raises(ParameterError):
+        PlantParams(K=1e152, J_M=1e-3, J_L=1e-3)
+
+
+@pytest.mark.parametrize("name", FIELDS)
+def test_files_outside_the_envelope_fail_unless_forced(tmp_path: Path, name: str) -> None:
+    rng = ENVELOPE[name]
+    value = 10 * rng.hi  # representable for every field at the Table I inertias
+    path = _write(tmp_path, f"[plant]\n{name} = {value!r}\n")
+    with pytest.raises(ParameterError, match=rf"{name} = .* outside .*--force") as info:
+        load_params(path)
+    assert str(path) in str(info.value) and rng.text() in str(info.value)
+    with pytest.warns(PlausibilityWarning, match=name):
+        assert getattr(load_params(path, force=True), name) == value
+
+
+def test_the_envelope_holds_table_I_and_the_paper_eps(tmp_path: Path) -> None:
+    for name, rng in ENVELOPE.items():
+        assert getattr(PlantParams(), name) in rng, name
+    save_params(PlantParams(), tmp_path / "p.toml")
+    assert load_params(tmp_path / "p.toml") == PlantParams()  # no warning: warnings are errors
+
+
+@pytest.mark.parametrize(
+    ("raw", "what"),
+    [
+        (b"\x89PNG\r\n\x1a\n\x00\x00", "not a text file"),
+        (bytes(range(256)), "not a text file"),
+        ("[plant]\nK = 1e999\n".encode(), "K"),
+        ("[plant]\nK = 1".encode() + b"0" * 400 + b"\n", "K"),  # an int beyond the float range
+        ("\ufeff[plant]\nK = 150\n".encode(), None),  # a byte-order mark is accepted
+    ],
+    ids=["png", "all-bytes", "inf-literal", "huge-int", "bom"],
+)
+def test_binary_and_overflowing_files(tmp_path: Path, raw: bytes, what: str | None) -> None:
+    path = tmp_path / "p.toml"
+    path.write_bytes(raw)
+    if what is None:
+        assert load_params(path).K == 150.0
+        return
+    with pytest.raises(ParameterError, match=what) as info:
+        load_params(path)
+    assert str(path) in str(info.value)

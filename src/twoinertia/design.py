@@ -51,6 +51,7 @@ from typing import Any
 
 import numpy as np
 
+from twoinertia import limits
 from twoinertia.analysis import (
     LinearLoop,
     limit_cycles,
@@ -60,7 +61,7 @@ from twoinertia.analysis import (
 )
 from twoinertia.controller import ControllerDesign
 from twoinertia.errors import DesignError, ParameterError
-from twoinertia.params import PlantParams, check_positive
+from twoinertia.params import PlantParams, check_finite, check_positive
 from twoinertia.sensors import VelocityEstimator
 
 __all__ = [
@@ -305,6 +306,11 @@ def design_controller(
     params = params or PlantParams()
     if not isinstance(params, PlantParams):
         raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
+    dt = check_positive("dt", dt, "s")
+    limits.check_plant(params, dt=dt, force=force)
+    for key, f in {"f_vel_Hz": f_vel_Hz, **options}.items():
+        if key.endswith("_Hz") and f is not None:
+            limits.check_frequency(key, check_finite(key, f), dt, force=force)
     c = criteria or DesignCriteria()
     if method not in ("criteria", "pole_placement"):
         raise ParameterError(f"method must be 'criteria' or 'pole_placement', got {method!r}")

@@ -39,6 +39,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from twoinertia import limits
 from twoinertia._jit import kernel, kernel_inline
 from twoinertia.blocks import PID, pid_step
 from twoinertia.controller import OUT, ControllerDesign, controller_step
@@ -149,7 +150,9 @@ def n_steps(duration: float, dt: float) -> int:
             f"duration = {duration} s is not a whole number of periods dt = {dt} s; "
             f"use e.g. duration = {max(n, 1) * dt:g}"
         )
-    return n
+    return limits.check_samples(
+        n, what=f"duration = {duration:g} s at dt = {dt:g} s", hint="give a shorter duration"
+    )
 
 
 def input_array(name: str, value: Any, n: int, dt: float) -> np.ndarray:
@@ -574,6 +577,7 @@ def _setup(
     if sensors is not None and not isinstance(sensors, SensorConfig):
         raise ParameterError(f"sensors must be a SensorConfig, got {type(sensors).__name__}")
     n = n_steps(duration, dt)
+    limits.check_plant(params, dt=dt)
     sensors = sensors or SensorConfig()
     return (
         n,

@@ -11,6 +11,13 @@ An optional table ``[uncertainty]`` holds standard errors of the same fields
 (same keys, units and spellings, values >= 0), e.g. from ``twoinertia identify
 bench``; `load_params` checks it and leaves it out of `PlantParams`,
 `load_uncertainty` returns it. Unknown tables and keys are rejected.
+
+`PlantParams` itself refuses what cannot be computed with: a non-finite value,
+a wrong sign, a plant whose model rates overflow (`twoinertia.limits.check_representable`).
+`load_params` and `params_from_mapping` also check the physical plausibility
+envelope (`twoinertia.limits.ENVELOPE`: e.g. eps <= 0.1 rad), which
+``force=True`` turns into a warning; the engine checks it again with the
+sampling period (resonance below Nyquist).
 """
 
 from __future__ import annotations
@@ -21,6 +28,8 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from twoinertia import limits
+from twoinertia._files import atomic_write
 from twoinertia.errors import ParameterError
 
 if sys.version_info >= (3, 11):
@@ -51,7 +60,10 @@ def _as_float(name: str, value: Any) -> float:
         except ImportError:  # pragma: no cover
             pass
         raise ParameterError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond the float range
+        raise ParameterError(f"{name} must be finite, got an integer of {value.bit_length()} bits")
 
 
 def check_finite(name: str, value: Any) -> float:
@@ -139,6 +151,7 @@ class PlantParams:
             unit, _, positive = _UNITS[f.name]
             check = check_positive if positive else check_nonnegative
             object.__setattr__(self, f.name, check(f.name, getattr(self, f.name), unit))
+        limits.check_representable(self)
 
     def replace(self, **changes: Any) -> PlantParams:
         """Return a copy with ``changes`` applied (validated; unknown names raise)."""
@@ -180,26 +193,54 @@ def _parse_value(key: str, raw: Any) -> float:
     return _as_float(key, raw)
 
 
-def params_from_mapping(data: dict[str, Any], *, source: str = "mapping") -> PlantParams:
-    """Build `PlantParams` from a ``[plant]``-style mapping; unknown keys raise naming the key."""
+def params_from_mapping(
+    data: dict[str, Any], *, source: str = "mapping", force: bool = False
+) -> PlantParams:
+    """Build `PlantParams` from a ``[plant]``-style mapping, checked against the envelope.
+
+    Parameters
+    ----------
+    data : dict
+        Field name -> number [SI] or ``"<number> <unit>"`` string.
+    source : str
+        Where the mapping comes from, for the messages.
+    force : bool
+        Warn instead of raising for values outside `twoinertia.limits.ENVELOPE`.
+
+    Raises
+    ------
+    ParameterError
+        Naming the key: unknown keys, unknown units, bad or implausible values.
+    """
+    if not isinstance(data, dict):
+        raise ParameterError(f"{source}: [plant] must be a table, got {type(data).__name__}")
     unknown = sorted(set(data) - set(_UNITS))
     if unknown:
         raise ParameterError(
             f"{source}: unknown key(s) {unknown} in [plant]; known keys: {list(_UNITS)}"
         )
     values = {k: _parse_value(k, v) for k, v in data.items()}
-    return PlantParams(**values)
+    params = PlantParams(**values)
+    limits.check_plant(params, force=force, source=source)
+    return params
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
     except OSError as exc:
         raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
     try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(
+            f"{path}: not a text file (byte {exc.start} is not UTF-8); a parameter file is"
+            " TOML text with a [plant] table"
+        ) from None
+    try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path}: malformed TOML: {exc}") from None
+        raise ParameterError(f"{path}: malformed TOML: {' '.join(str(exc).split())}") from None
     extra = sorted(set(doc) - {"plant", "uncertainty"})
     if extra:
         raise ParameterError(
@@ -227,13 +268,21 @@ def _uncertainty(doc: dict[str, Any], path: Path) -> dict[str, float]:
     return out
 
 
-def load_params(path: str | Path) -> PlantParams:
+def load_params(path: str | Path, *, force: bool = False) -> PlantParams:
     """Load `PlantParams` from a TOML file with a ``[plant]`` table.
 
     Missing keys take the Table I defaults. An ``[uncertainty]`` table is
     checked (see `load_uncertainty`) but not part of the result. Raises
-    `ParameterError` naming the file and key for malformed TOML, unknown
-    tables or keys, unknown units or bad values.
+    `ParameterError` naming the file and key for a binary file, malformed
+    TOML, unknown tables or keys, unknown units, bad values or values
+    outside the plausibility envelope (`twoinertia.limits.ENVELOPE`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file (UTF-8, a byte-order mark is accepted).
+    force : bool
+        Warn instead of raising for implausible values (never for non-finite ones).
     """
     path = Path(path)
     doc = _read_toml(path)
@@ -244,7 +293,7 @@ def load_params(path: str | Path) -> PlantParams:
         )
     _uncertainty(doc, path)
     try:
-        return params_from_mapping(plant, source=str(path))
+        return params_from_mapping(plant, source=str(path), force=force)
     except ParameterError as exc:
         msg = str(exc)
         raise ParameterError(msg if msg.startswith(str(path)) else f"{path}: {msg}") from None
@@ -282,15 +331,12 @@ def save_params(
     comments : list of str, optional
         Lines written as ``#`` comments at the top (e.g. where the values come from).
     """
-    import os
-    import tempfile
-
     units = PlantParams.units()
     unknown = sorted(set(uncertainty or {}) - set(units))
     if unknown:
         raise ParameterError(f"unknown uncertainty key(s) {unknown}; known keys: {list(units)}")
     lines = ["# twoinertia plant parameters (SI units)"]
-    lines += [f"# {c}" for c in comments or []]
+    lines += [f"# {line}" for c in comments or [] for line in str(c).splitlines() or [""]]
     lines.append("[plant]")
     for k, v in params.to_dict().items():
         lines.append(f"{k} = {float(v)!r}  # {units[k]}")
@@ -298,12 +344,4 @@ def save_params(
         lines += ["", "# standard errors of the values above", "[uncertainty]"]
         for k, v in uncertainty.items():
             lines.append(f"{k} = {check_nonnegative(k, v, units[k])!r}  # {units[k]}")
-    p = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(lines) + "\n")
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, "\n".join(lines) + "\n")

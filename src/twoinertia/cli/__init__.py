@@ -33,6 +33,7 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
+from twoinertia import limits
 from twoinertia.cli import analyze, cases, design, export, ident
 from twoinertia.errors import TwoInertiaError
 
@@ -104,7 +105,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # argparse printed usage and message, or --help / --version
         return exc.code if isinstance(exc.code, int) else 2
     try:
-        with warnings.catch_warnings():
+        # --force: implausible values warn instead of failing, in every check the command reaches.
+        force = limits.forced() if getattr(args, "force", False) else contextlib.nullcontext()
+        with warnings.catch_warnings(), force:
             warnings.showwarning = _show_warning
             code = int(args.func(args))
         sys.stdout.flush()  # here, not at exit: a closed pipe is caught below

@@ -7,21 +7,21 @@ Nothing here imports numpy or the numerical modules, so building the parser
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import math
 import os
 import sys
-import tempfile
-from collections.abc import Iterator
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
+from twoinertia import limits
+from twoinertia._files import atomic_open
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams, load_params
 
 __all__ = [
     "add_command",
+    "add_force",
     "add_json",
     "add_params",
     "atomic_open",
@@ -102,15 +102,44 @@ def add_params(p: argparse.ArgumentParser) -> None:
     )
 
 
-def plant_params(path: str | None) -> PlantParams:
-    """Table I for None, else the parameters in the TOML file ``path``.
+def add_force(p: argparse.ArgumentParser, also: str = "") -> None:
+    """Add ``--force``: implausible values (never non-finite ones) warn instead of failing.
+
+    `twoinertia.cli.main` runs the command inside `twoinertia.limits.forced`.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    also : str
+        What else the flag overrides, appended to the help (e.g. "a weak design").
+    """
+    what = "parameters outside the plausible envelope (twoinertia.limits)"
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help=f"warn instead of failing on {what}{', ' + also if also else ''}",
+    )
+
+
+def plant_params(path: str | None, *, dt: float | None = None) -> PlantParams:
+    """Table I for None, else the parameters in the TOML file ``path``, checked.
+
+    The values are checked against `twoinertia.limits.ENVELOPE` and, given
+    ``dt``, the resonance against the Nyquist frequency (warnings instead of
+    errors under ``--force``).
 
     Parameters
     ----------
     path : str or None
         Value of ``--params``.
+    dt : float, optional
+        Sampling period [s] the command runs the plant at.
     """
-    return PlantParams() if path is None else load_params(path)
+    params = PlantParams() if path is None else load_params(path)  # checks the envelope
+    if dt is not None:
+        limits.check_resonance(params, dt, source=path or "")
+    return params
 
 
 def nonnegative_int(text: str) -> int:
@@ -190,26 +219,6 @@ def output_dir(path: str, option: str) -> Path:
                 raise ParameterError(f"{option} {path}: {q} is a file, not a directory")
             break
     return p
-
-
-@contextlib.contextmanager
-def atomic_open(path: Path) -> Iterator[IO[str]]:
-    """Open a temporary text file next to ``path``, renamed over it only when complete.
-
-    Parameters
-    ----------
-    path : pathlib.Path
-        Target file.
-    """
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as fh:
-            yield fh
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
 
 
 def _strict(obj: Any) -> Any:

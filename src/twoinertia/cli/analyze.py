@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from twoinertia.cli._common import add_command, add_json, add_params, plant_params, print_json
+from twoinertia.cli._common import (
+    add_command,
+    add_force,
+    add_json,
+    add_params,
+    plant_params,
+    print_json,
+)
 from twoinertia.params import PlantParams
 
 __all__ = ["register"]
@@ -57,5 +64,6 @@ def register(subparsers: Any) -> None:
         "twoinertia analyze --params bench.toml --json",
     )
     add_params(p)
+    add_force(p)
     add_json(p)
     p.set_defaults(func=run_analyze)

@@ -11,8 +11,10 @@ import csv
 from pathlib import Path
 from typing import Any
 
+from twoinertia import limits
 from twoinertia.cli._common import (
     add_command,
+    add_force,
     add_json,
     add_params,
     atomic_open,
@@ -91,7 +93,7 @@ def run_run(args: argparse.Namespace) -> int:
     from twoinertia.scenarios import get_case
 
     case = get_case(args.case)
-    params = plant_params(args.params)
+    params = plant_params(args.params, dt=limits.default_dt())
     overrides = _overrides(args.set)
     out = None if args.out is None else output_file(args.out, "--out", ".csv")
     plot = None if args.plot is None else output_file(args.plot, "--plot", ".png")
@@ -150,7 +152,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     only = None
     if args.only:
         only = [n.strip() for item in args.only for n in item.split(",") if n.strip()]
-    params = plant_params(args.params)
+    params = plant_params(args.params, dt=limits.default_dt())
     out = output_dir(args.out, "--out")
 
     def tick(done: int, total: int, message: str) -> None:
@@ -207,6 +209,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", metavar="FILE.csv", help="write the main trace (or data) as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="write a quick-look plot")
     add_params(p)
+    add_force(p, also="settings (e.g. a frequency above Nyquist)")
     add_json(p)
     p.set_defaults(func=run_run)
 
@@ -229,6 +232,7 @@ def register(subparsers: Any) -> None:
         help="comma-separated case names (repeatable); default all",
     )
     add_params(p)
+    add_force(p)
     add_json(p, "print one JSON object: the claims, the cases' metrics, the report's paths")
     p.add_argument("--strict", action="store_true", help="exit with code 1 when a claim fails")
     p.set_defaults(func=run_reproduce)

@@ -5,7 +5,15 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from twoinertia.cli._common import add_command, add_json, add_params, plant_params, print_json
+from twoinertia import limits
+from twoinertia.cli._common import (
+    add_command,
+    add_force,
+    add_json,
+    add_params,
+    plant_params,
+    print_json,
+)
 
 __all__ = ["register"]
 
@@ -22,15 +30,15 @@ def run_design(args: argparse.Namespace) -> int:
     from twoinertia.design import DesignCriteria, design_controller, design_summary
     from twoinertia.sensors import VelocityEstimator
 
-    params = plant_params(args.params)
+    params = plant_params(args.params, dt=limits.default_dt())
     cutoff = {} if args.velocity_cutoff_Hz is None else {"cutoff_Hz": args.velocity_cutoff_Hz}
     velocity = VelocityEstimator(args.velocity, **cutoff)
-    limits = {}
+    chosen = {}
     if args.max_Ms is not None:
-        limits["max_Ms"] = args.max_Ms
+        chosen["max_Ms"] = args.max_Ms
     if args.max_overshoot_pct is not None:
-        limits["max_overshoot_pct"] = args.max_overshoot_pct
-    criteria = DesignCriteria(**limits)
+        chosen["max_overshoot_pct"] = args.max_overshoot_pct
+    criteria = DesignCriteria(**chosen)
     delay = not args.no_delay
     design = design_controller(
         params,
@@ -187,5 +195,5 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--max-overshoot-pct", type=float, metavar="PCT", help="step-overshoot criterion [%%] (20)"
     )
-    p.add_argument("--force", action="store_true", help="warn instead of failing on a weak design")
+    add_force(p, also="a weak design")
     p.set_defaults(func=run_design)

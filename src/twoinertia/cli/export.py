@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from twoinertia.cli._common import add_command, add_json, add_params, plant_params, print_json
+from twoinertia.cli._common import (
+    add_command,
+    add_force,
+    add_json,
+    add_params,
+    output_dir,
+    output_file,
+    plant_params,
+    print_json,
+)
 
 __all__ = ["register"]
 
@@ -20,11 +29,11 @@ def run_export(args: argparse.Namespace) -> int:
     """
     from twoinertia.export import build_plant_fmu, write_plant_c
 
-    params = plant_params(args.params)
+    params = plant_params(args.params, dt=args.dt)
     if args.format == "c":
-        paths = write_plant_c(params, args.out, args.dt)
+        paths = write_plant_c(params, output_dir(args.out, "--out"), args.dt)
     else:
-        paths = [build_plant_fmu(params, args.out, args.dt)]
+        paths = [build_plant_fmu(params, output_file(args.out, "--out", ".fmu"), args.dt)]
     if args.json:
         print_json({"format": args.format, "model": args.model, "files": [str(p) for p in paths]})
         return 0
@@ -60,6 +69,7 @@ def register(subparsers: Any) -> None:
         q = add_command(formats, fmt, what, example)
         q.add_argument("model", choices=["plant"], help="what to export")
         add_params(q)
+        add_force(q)
         q.add_argument(
             "--dt", type=float, default=5e-4, metavar="S", help="sampling period [s] (0.0005)"
         )

@@ -16,8 +16,10 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from twoinertia import limits
 from twoinertia.cli._common import (
     add_command,
+    add_force,
     add_json,
     add_params,
     nonnegative_int,
@@ -43,6 +45,8 @@ def _read(args: argparse.Namespace, path: str | None = None, *, kt: bool = True)
         columns=columns,
         kt=getattr(args, "kt", None) if kt else None,
         encoder_bits=args.encoder_bits,
+        time_unit=args.time_unit,
+        angle_unit=args.angle_unit,
     )
 
 
@@ -99,13 +103,16 @@ def run_identify_frf(args: argparse.Namespace) -> int:
     )
     from twoinertia.ident.fit import fit_two_inertia
     from twoinertia.ident.frf import estimate_frf
+    from twoinertia.ident.logs import require_excitation
 
     log = _read(args)
+    require_excitation(log)
     if args.period_s is None:
         frf = estimate_frf(log)
     else:
         frf = estimate_frf(log, period_s=args.period_s, trim=True)
     fit = fit_two_inertia(frf)
+    limits.check_fit(fit, source=log.source)
     notes = list(frf.notes) + list(fit.notes)
     eps = PlantParams.eps if args.eps is None else args.eps
     if written is not None:
@@ -225,13 +232,14 @@ def run_identify_bench(args: argparse.Namespace) -> int:
     written = output_file(args.write_params, "--write-params", ".toml")
     plot = None if args.plot is None else output_file(args.plot, "--plot", ".png")
     from twoinertia.ident.bench import identify_bench
+    from twoinertia.ident.logs import require_excitation
 
+    frf_log = _read(args, args.frf)
+    require_excitation(frf_log)
     result = identify_bench(
-        _read(args, args.frf),
-        _read(args, args.backlash),
-        period_s=args.period_s,
-        c_contact=args.c_contact,
+        frf_log, _read(args, args.backlash), period_s=args.period_s, c_contact=args.c_contact
     )
+    limits.check_fit(result.fit, source=frf_log.source)
     result.write_params(written)
     if plot is not None:
         from twoinertia.ident.plots import plot_bench
@@ -273,7 +281,7 @@ def _experiment(
     """Run ``run(params, duration=, seed=, **kw)``, write the log; the data and a summary."""
     from twoinertia.ident.logs import write_log_csv
 
-    params = plant_params(args.params)
+    params = plant_params(args.params, dt=_default(run, "dt"))
     out = output_file(args.out, "--out", ".csv")
     duration = _default(run, "duration") if args.duration is None else args.duration
     what = ", ".join(f"{v} {k}" for k, v in kw.items())
@@ -382,11 +390,25 @@ def _log_options(p: argparse.ArgumentParser, *, kt: bool = True, log: bool = Tru
         metavar="N",
         help="angle columns hold encoder counts of N bit/rev (default: radians)",
     )
+    p.add_argument(
+        "--time-unit",
+        choices=("s", "ms", "us"),
+        default="s",
+        help="unit of the time column (default s)",
+    )
+    p.add_argument(
+        "--angle-unit",
+        choices=("rad", "deg"),
+        default="rad",
+        help="unit of the angle columns (default rad; counts: --encoder-bits)",
+    )
+    add_force(p, also="implausible log units or a failed fit (then written anyway)")
 
 
 def _experiment_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="LOG.csv", help="log file to write")
     add_params(p)
+    add_force(p)
     p.add_argument("--duration", type=float, metavar="S", help="run length [s]")
     p.add_argument(
         "--seed", type=nonnegative_int, default=0, metavar="N", help="random seed (default 0)"

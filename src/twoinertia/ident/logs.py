@@ -8,8 +8,18 @@ header line (``.csv``, ``.txt``), NumPy archives (``.npz``), MATLAB files
 arrays and the fields of top-level structs as ``struct.field``) and Parquet
 (``.parquet``, ``.pq``, pyarrow). ``columns`` maps each canonical name to the
 file's column. Conversions to SI happen here, at the edge: a current column
-[A] times the torque constant ``kt`` [N m/A], and encoder counts times
-``2 pi / 2**encoder_bits`` [rad/count].
+[A] times the torque constant ``kt`` [N m/A], encoder counts times
+``2 pi / 2**encoder_bits`` [rad/count], a time column in ``ms`` or ``us`` and
+angles in ``deg`` (``time_unit``, ``angle_unit``).
+
+Units are checked for plausibility (`check_units`, envelope in
+`twoinertia.limits`): a sample step above 0.1 s (a time column in
+milliseconds), a torsion angle spanning more than 0.5 rad or angle steps of
+``360/2**b`` (degrees), whole-number angle steps (counts), two columns with
+identical values (a copied column). Each raises `LogError` naming the column
+and the option that fixes it, or warns under ``force`` /
+`twoinertia.limits.forced`. A UTF-8 byte-order mark is accepted; a file
+separated by ``;``, tabs or ``|`` is named as such.
 
 CSV is parsed by pyarrow's multithreaded C++ reader (`read_log` measured over
 20x the pure-Python reader on a 400 000-row log: ``benchmarks/bench_ident.py``).
@@ -26,7 +36,6 @@ from __future__ import annotations
 import csv
 import math
 import os
-import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,9 +44,22 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from twoinertia import limits
+from twoinertia._files import atomic_open
 from twoinertia.errors import LogError
 
-__all__ = ["COLUMNS", "Log", "LogError", "read_log", "require_duration", "write_log_csv"]
+__all__ = [
+    "ANGLE_UNITS",
+    "COLUMNS",
+    "TIME_UNITS",
+    "Log",
+    "LogError",
+    "check_units",
+    "read_log",
+    "require_duration",
+    "require_excitation",
+    "write_log_csv",
+]
 
 # Relative tolerance on the sample step: a step differing from the median step
 # by more than this fraction (plus float round-off of the time stamps) makes the
@@ -47,6 +69,13 @@ DT_REL_TOL = 1e-3
 _STANDARD = ("t", "tau_M", "theta_M", "theta_L")
 COLUMNS = (*_STANDARD, "r")
 """Canonical column names: the four a log needs and the optional excitation/reference ``r``."""
+
+TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
+"""Accepted units of the time column -> factor to seconds."""
+ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
+"""Accepted units of the angle columns -> factor to radians (see also ``encoder_bits``)."""
+
+_DELIMITERS = {";": "';'", "\t": "tab", "|": "'|'"}
 
 
 def _default_where(i: int) -> str:
@@ -202,6 +231,130 @@ def require_duration(log: Log, n_samples: int, why: str) -> None:
         )
 
 
+def require_excitation(log: Log, column: str = "tau_M") -> None:
+    """Raise `LogError` if ``column`` of ``log`` is constant (nothing excites the plant).
+
+    Parameters
+    ----------
+    log : Log
+        The record.
+    column : str
+        The input column (``"tau_M"`` or ``"r"``).
+    """
+    values = getattr(log, column)
+    if values is None:
+        raise LogError(f"{log.source}: no column {column!r} in the log")
+    if not np.ptp(values) > 0.0:
+        raise LogError(
+            f"{log.source}: no excitation: column {column!r} is constant ({float(values[0])!r})"
+            " over the whole log; an FRF needs a varying torque (e.g. 'twoinertia experiment"
+            " frf' runs a multisine)"
+        )
+
+
+def _whole_numbers(a: NDArray[np.float64]) -> bool:
+    return bool(np.all(a == np.round(a)) and np.any(np.abs(np.diff(a)) >= 1.0))
+
+
+def _degree_bits(steps: NDArray[np.float64]) -> int | None:
+    """b if the smallest angle step is ``360 / 2**b`` degrees (and not ``2 pi / 2**b`` rad)."""
+    pos = steps[steps > 0.0]
+    if pos.size == 0:
+        return None
+    q = float(np.min(pos))
+    for full, unit in ((2.0 * math.pi, "rad"), (360.0, "deg")):
+        b = math.log2(full / q)
+        if abs(b - round(b)) < 1e-6 and 8 <= round(b) <= 40:
+            return None if unit == "rad" else round(b)
+    return None
+
+
+def check_units(
+    log: Log,
+    raw: Mapping[str, NDArray[np.float64]],
+    *,
+    counts: bool = False,
+    angle_unit: str = "rad",
+    force: bool = False,
+    names: Mapping[str, str] | None = None,
+) -> None:
+    """Check that the units of a log are plausible (envelope in `twoinertia.limits`).
+
+    Parameters
+    ----------
+    log : Log
+        The record in SI units.
+    raw : mapping of str to ndarray
+        Canonical name -> the column as read (before unit conversion).
+    counts : bool
+        The angles were given as encoder counts (``encoder_bits``).
+    angle_unit : str
+        Unit the angles were given in.
+    force : bool
+        Warn instead of raising.
+    names : mapping of str to str, optional
+        Canonical name -> the file's column name, for the messages.
+
+    Raises
+    ------
+    LogError
+        A sample step outside `twoinertia.limits.LOG_DT`, angles that look like
+        counts or degrees, a torsion span beyond
+        `twoinertia.limits.LOG_MAX_TWIST_SPAN_RAD`, two identical columns
+        (unless forced).
+    """
+    src = log.source
+    col = dict(names or {}).get
+
+    def bad(message: str) -> None:
+        limits.implausible(f"{src}: {message}", force=force, error=LogError)
+
+    rng = limits.LOG_DT
+    if log.dt not in rng:
+        unit = "ms" if log.dt > rng.hi and log.dt * 1e-3 >= rng.lo else "us"
+        fix = (
+            f"is the time column in {unit}? give --time-unit {unit} (time_unit={unit!r})"
+            if log.dt > rng.hi
+            else "is the time column in seconds?"
+        )
+        bad(
+            f"sample step dt = {log.dt:g} s of the time column {col('t', 't')!r} is outside"
+            f" {rng.text()} ({rng.why}); {fix}"
+        )
+    angles = [c for c in ("theta_M", "theta_L") if c in raw]
+    if not counts:
+        for c in angles:
+            if _whole_numbers(raw[c]):
+                bad(
+                    f"angle column {col(c, c)!r} holds whole numbers with steps of 1 or more:"
+                    " encoder counts? give --encoder-bits N (encoder_bits=N)"
+                )
+        if angle_unit == "rad":
+            steps = np.concatenate([np.abs(np.diff(raw[c])) for c in angles])
+            b = _degree_bits(steps)
+            if b is not None:
+                bad(
+                    f"the smallest angle step is 360/2**{b}: angles in degrees of a {b}-bit"
+                    " encoder? give --angle-unit deg (angle_unit='deg')"
+                )
+    span = float(np.ptp(log.dtheta))
+    if span > limits.LOG_MAX_TWIST_SPAN_RAD:
+        bad(
+            f"theta_M - theta_L spans {span:.4g} rad, more than the plausible"
+            f" {limits.LOG_MAX_TWIST_SPAN_RAD:g} rad (twice the largest eps plus the"
+            " elastic twist): angles in degrees (give --angle-unit deg), encoder counts"
+            " (give --encoder-bits N) or wrapped at +-pi (unwrap them)?"
+        )
+    used = [c for c in COLUMNS if c in raw and np.ptp(raw[c]) > 0.0]
+    for i, a in enumerate(used):
+        for b_ in used[i + 1 :]:
+            if np.array_equal(raw[a], raw[b_]):
+                bad(
+                    f"columns {col(a, a)!r} and {col(b_, b_)!r} hold identical values: one"
+                    " column copied into the other? map the right ones with --col NAME=COLUMN"
+                )
+
+
 def _read_csv_fast(path: Path, wanted: list[str], optional: list[str]) -> dict[str, Any] | None:
     """pyarrow's CSV reader; None whenever it cannot give exactly what `_read_csv` would.
 
@@ -220,8 +373,8 @@ def _read_csv_fast(path: Path, wanted: list[str], optional: list[str]) -> dict[s
             skip += 1
         if skip == len(lines):
             return None
-        raw = next(csv.reader([lines[skip].decode("utf-8")]), [])
-    except (OSError, UnicodeDecodeError):
+        raw = next(csv.reader([lines[skip].decode("utf-8-sig")]), [])
+    except (OSError, UnicodeDecodeError, csv.Error):
         return None
     by_name = {h.strip(): h for h in raw}
     if len(by_name) < len(raw) or any(c not in by_name for c in wanted):
@@ -255,21 +408,43 @@ def _read_csv(
 ) -> tuple[dict[str, NDArray[np.float64]], Callable]:
     source = str(path)
     try:
-        with path.open(newline="", encoding="utf-8") as fh:
+        with path.open(newline="", encoding="utf-8-sig") as fh:
             lines = [(k + 1, line) for k, line in enumerate(fh)]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LogError(f"{source}: cannot read file: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise LogError(
+            f"{source}: not a text file (byte {exc.start} is not UTF-8); a CSV log is text"
+            " with a header line (or give a .npz, .mat or .parquet file)"
+        ) from None
+    except OSError as exc:
+        raise LogError(f"{source}: cannot read file: {exc.strerror or exc}") from None
     lines = [(no, line) for no, line in lines if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
         raise LogError(f"{source}: empty file: no header line and no data rows")
-    rows = list(csv.reader([line for _, line in lines]))
+    try:
+        rows = list(csv.reader([line for _, line in lines]))
+    except csv.Error as exc:
+        raise LogError(f"{source}: malformed CSV: {exc}") from None
     header = [h.strip() for h in rows[0]]
     body = rows[1:]
     line_no = [no for no, _ in lines[1:]]
     if not body:
         raise LogError(f"{source}: empty log: header {header} but no data rows")
+    used = wanted + [c for c in optional if c in header]
+    twice = [c for c in used if header.count(c) > 1]
+    if twice:
+        cols = [j + 1 for j, h in enumerate(header) if h == twice[0]]
+        raise LogError(
+            f"{source}: column {twice[0]!r} appears {len(cols)} times in the header"
+            f" (columns {', '.join(map(str, cols))}); keep one, or rename the others"
+        )
     missing = [c for c in wanted if c not in header]
     if missing:
+        sep = next((name for d, name in _DELIMITERS.items() if any(d in h for h in header)), None)
+        if sep is not None:
+            raise LogError(
+                f"{source}: the header {lines[0][1].strip()!r} is {sep}-separated; a CSV log is"
+                " comma-separated: convert the file (e.g. replace the separators by commas)"
+            )
         raise LogError(f"{source}: missing column {missing[0]!r}; columns found: {header}")
 
     def where(i: int) -> str:
@@ -398,6 +573,9 @@ def read_log(
     col_theta_L: str = "theta_L",
     kt: float | None = None,
     encoder_bits: int | None = None,
+    time_unit: str = "s",
+    angle_unit: str = "rad",
+    force: bool = False,
     fast: bool = True,
 ) -> Log:
     """Read a measurement log from CSV, ``.npz``, ``.mat`` (any version) or Parquet.
@@ -423,6 +601,12 @@ def read_log(
     encoder_bits : int, optional
         Encoder resolution [bit/rev]. If given, the angle columns hold integer
         counts, converted with ``2 pi / 2**encoder_bits`` [rad/count].
+    time_unit : {'s', 'ms', 'us'}
+        Unit of the time column (`TIME_UNITS`).
+    angle_unit : {'rad', 'deg'}
+        Unit of the angle columns (`ANGLE_UNITS`; not with ``encoder_bits``).
+    force : bool
+        Warn instead of raising when the units look implausible (`check_units`).
     fast : bool
         CSV: try pyarrow's reader first (False: the pure-Python reader only,
         the baseline of ``benchmarks/bench_ident.py``; same result).
@@ -439,7 +623,8 @@ def read_log(
         empty file, missing column (with the columns found), non-numeric cell
         (row and column), NaN/inf (row and column), time not increasing or not
         uniform (row and time), non-integer counts with ``encoder_bits``, an
-        unknown canonical name in ``columns``.
+        unknown canonical name in ``columns``, a column named twice, a file
+        separated by ``;``/tabs, implausible units (`check_units`).
     """
     p = Path(path)
     source = str(p)
@@ -453,6 +638,14 @@ def read_log(
         raise LogError(
             f"{source}: encoder_bits must be an integer in [1, 64], got {encoder_bits!r}"
         )
+    if time_unit not in TIME_UNITS:
+        raise LogError(f"{source}: time_unit must be one of {list(TIME_UNITS)}, got {time_unit!r}")
+    if angle_unit not in ANGLE_UNITS:
+        raise LogError(
+            f"{source}: angle_unit must be one of {list(ANGLE_UNITS)}, got {angle_unit!r}"
+        )
+    if angle_unit != "rad" and encoder_bits is not None:
+        raise LogError(f"{source}: give angle_unit or encoder_bits, not both")
     mapping = {"t": col_t, "tau_M": col_tau, "theta_M": col_theta_M, "theta_L": col_theta_L}
     unknown = sorted(set(columns or {}) - set(COLUMNS))
     if unknown:
@@ -496,15 +689,27 @@ def read_log(
         def scaled(name: str, factor: float | None) -> NDArray[np.float64]:
             return cols[mapping[name]] if factor is None else cols[mapping[name]] * factor
 
-        angle_scale = 2.0 * math.pi / 2.0**encoder_bits if encoder_bits is not None else None
-        return Log(
-            t=cols[mapping["t"]],
+        if encoder_bits is not None:
+            angle_scale: float | None = 2.0 * math.pi / 2.0**encoder_bits
+        else:
+            angle_scale = None if angle_unit == "rad" else ANGLE_UNITS[angle_unit]
+        log = Log(
+            t=scaled("t", None if time_unit == "s" else TIME_UNITS[time_unit]),
             tau_M=scaled("tau_M", kt),
             theta_M=scaled("theta_M", angle_scale),
             theta_L=scaled("theta_L", angle_scale),
             r=cols.get(mapping["r"]),
             source=source,
         )
+        check_units(
+            log,
+            {c: cols[mapping[c]] for c in COLUMNS if mapping[c] in cols},
+            counts=encoder_bits is not None,
+            angle_unit=angle_unit,
+            force=force,
+            names=mapping,
+        )
+        return log
 
     if kind != "csv":
         return build(_read_archive(p, wanted, optional, kind), _default_where)
@@ -569,13 +774,7 @@ def write_log_csv(
         cols[name] = np.asarray(values, dtype=float)
     _validate(str(p), cols, "t")
     data = np.column_stack(list(cols.values()))
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
-    try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as fh:
-            fh.write(",".join(cols) + "\n")
-            np.savetxt(fh, data, delimiter=",", fmt="%.17g")
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(p) as fh:
+        fh.write(",".join(cols) + "\n")
+        np.savetxt(fh, data, delimiter=",", fmt="%.17g")
     return p

@@ -66,6 +66,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from twoinertia import limits
 from twoinertia import metrics as tm
 from twoinertia.params import ParameterError, PlantParams
 
@@ -249,6 +250,7 @@ class Case:
         out = dict(self.defaults)
         for k, v in overrides.items():
             out[k] = _coerce(self.name, k, v, self.defaults[k])
+        limits.check_settings(self.name, out)
         return out
 
     def run(self, params: PlantParams | None = None, **overrides: Any) -> CaseResult:
