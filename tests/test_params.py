@@ -323,8 +323,8 @@ def test_the_envelope_holds_table_I_and_the_paper_eps(tmp_path: Path) -> None:
     [
         (b"\x89PNG\r\n\x1a\n\x00\x00", "not a text file"),
         (bytes(range(256)), "not a text file"),
-        ("[plant]\nK = 1e999\n".encode(), "K"),
-        ("[plant]\nK = 1".encode() + b"0" * 400 + b"\n", "K"),  # an int beyond the float range
+        (b"[plant]\nK = 1e999\n", "K"),
+        (b"[plant]\nK = 1" + b"0" * 400 + b"\n", "K"),  # an int beyond the float range
         ("\ufeff[plant]\nK = 150\n".encode(), None),  # a byte-order mark is accepted
     ],
     ids=["png", "all-bytes", "inf-literal", "huge-int", "bom"],

@@ -7,8 +7,8 @@ Two kinds of limits:
 * **Hard** (never overridable): a value that is not a finite real number, or
   a plant whose model rates overflow float arithmetic (`check_representable`:
   ``1/J``, ``K/J``, ``D/J`` and their squares must be finite and nonzero
-  normal numbers, so ``K = 1e300``, ``J_M = 1e-300`` or ``J = 1e300`` fail), a run that does not fit in memory
-  (`check_samples`), a negative random seed. They raise `ParameterError`.
+  normal numbers, so ``K = 1e300``, ``J_M = 1e-300`` or ``J = 1e300`` fail),
+  a run that does not fit in memory (`check_samples`), a negative random seed. They raise `ParameterError`.
 * **Plausibility** (overridable): values outside the orders of magnitude a
   drive can have, `ENVELOPE`, and a resonance at or above the Nyquist
   frequency ``1/(2 dt)`` of the sampling period. They raise `ParameterError`
@@ -305,9 +305,10 @@ def check_resonance(
     source : str
         Where the values come from, put first in the message.
     """
+    from twoinertia.params import check_positive
+
     where = f"{source}: " if source else ""
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise ParameterError(f"dt = {dt!r} s must be a finite number > 0 (a sampling period)")
+    dt = check_positive("dt", dt, "s")
     f_r = _resonance_Hz(params)
     nyquist = 0.5 / dt
     if not f_r < nyquist:
@@ -425,7 +426,8 @@ def default_dt() -> float:
 
     from twoinertia.controller import ControllerDesign
 
-    return float(next(f.default for f in dataclasses.fields(ControllerDesign) if f.name == "dt"))
+    dt: Any = next(f.default for f in dataclasses.fields(ControllerDesign) if f.name == "dt")
+    return float(dt)
 
 
 def check_settings(case: str, settings: Mapping[str, Any], *, dt: float | None = None) -> None:
@@ -527,15 +529,17 @@ def check_fit(fit: Any, *, force: bool = False, source: str = "") -> None:
         problems.append(f"parameters not finite and positive ({values})")
     r = fit.rel_residual
     if not r <= MAX_FIT_RESIDUAL:
-        problems.append(f"relative residual {r:.3g} > {MAX_FIT_RESIDUAL:g} (the model does not fit)")
+        problems.append(
+            f"relative residual {r:.3g} > {MAX_FIT_RESIDUAL:g} (the model does not fit)"
+        )
     f_r = fit.f_resonance_Hz
     nyquist = math.inf if not fit.dt else 0.5 / fit.dt
     if not 0.0 < f_r < nyquist:
         problems.append(f"resonance {f_r:.4g} Hz outside (0, {nyquist:g}) Hz (Nyquist)")
     if problems:
         implausible(
-            f"{where}the two-inertia fit failed: {'; '.join(problems)}; is the plant excited"
-            " in the band (see 'twoinertia experiment frf')?",
+            f"{where}the two-inertia fit failed: {'; '.join(problems)}; check the columns"
+            " (signs, units, --col mapping) and that the excitation covers the resonance",
             force=force,
             error=LogError,
         )

@@ -63,7 +63,8 @@ def _as_float(name: str, value: Any) -> float:
     try:
         return float(value)
     except OverflowError:  # an int beyond the float range
-        raise ParameterError(f"{name} must be finite, got an integer of {value.bit_length()} bits")
+        bits = int(value).bit_length()
+        raise ParameterError(f"{name} must be finite, got an integer of {bits} bits") from None
 
 
 def check_finite(name: str, value: Any) -> float:

@@ -109,6 +109,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         force = limits.forced() if getattr(args, "force", False) else contextlib.nullcontext()
         with warnings.catch_warnings(), force:
             warnings.showwarning = _show_warning
+            warnings.simplefilter("always", limits.PlausibilityWarning)  # --force's contract
             code = int(args.func(args))
         sys.stdout.flush()  # here, not at exit: a closed pipe is caught below
         return code

@@ -239,7 +239,6 @@ def run_identify_bench(args: argparse.Namespace) -> int:
     result = identify_bench(
         frf_log, _read(args, args.backlash), period_s=args.period_s, c_contact=args.c_contact
     )
-    limits.check_fit(result.fit, source=frf_log.source)
     result.write_params(written)
     if plot is not None:
         from twoinertia.ident.plots import plot_bench

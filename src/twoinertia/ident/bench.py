@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from twoinertia import limits
 from twoinertia.ident._stats import t_quantile
 from twoinertia.ident.backlash import BacklashResult, identify_backlash
 from twoinertia.ident.estimates import num
@@ -130,13 +131,16 @@ def identify_bench(
     Raises
     ------
     LogError
-        For logs the estimators cannot use (messages name the file).
+        For logs the estimators cannot use (messages name the file), and a
+        fit that failed (`twoinertia.limits.check_fit`; a warning inside
+        `twoinertia.limits.forced`).
     ParameterError
         For a ``period_s`` that is not a whole number of sample steps.
     """
     frf = estimate_frf(frf_log, period_s=period_s, trim=True)
     notes = [f"{frf_log.source}: {n}" for n in frf.notes]
     fit = fit_two_inertia(frf, band=band, delay=delay)
+    limits.check_fit(fit, source=frf_log.source)  # a failed fit must not feed the backlash
     model = fit.to_params(eps=0.0, c_contact=c_contact)
     model_std = {k: fit.std[k] for k in ("J_M", "D_M", "K")}
     backlash = identify_backlash(

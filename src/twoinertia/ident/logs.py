@@ -518,7 +518,8 @@ def _read_archive(
     source = str(path)
     try:
         if kind == "npz":
-            with np.load(path, allow_pickle=False) as data:
+            # Our own handle: np.load leaves its file open when the archive is truncated.
+            with path.open("rb") as fh, np.load(fh, allow_pickle=False) as data:
                 found = {k: data[k] for k in data.files}
         elif kind == "parquet":
             import pyarrow.parquet as pq
