@@ -8,7 +8,8 @@ Two kinds of limits:
   a plant whose model rates overflow float arithmetic (`check_representable`:
   ``1/J``, ``K/J``, ``D/J`` and their squares must be finite and nonzero
   normal numbers, so ``K = 1e300``, ``J_M = 1e-300`` or ``J = 1e300`` fail),
-  a run that does not fit in memory (`check_samples`), a negative random seed. They raise `ParameterError`.
+  a run that does not fit in memory (`check_samples`), a negative random seed.
+  They raise `ParameterError`.
 * **Plausibility** (overridable): values outside the orders of magnitude a
   drive can have, `ENVELOPE`, and a resonance at or above the Nyquist
   frequency ``1/(2 dt)`` of the sampling period. They raise `ParameterError`
