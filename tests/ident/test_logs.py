@@ -38,7 +38,7 @@ def _write_csv(path: Path, header: list[str], rows: list[list[str]]) -> Path:
 def _small_csv(tmp_path: Path, edit=None) -> Path:
     """Five-row CSV with an extra text column; ``edit(rows)`` may spoil a cell."""
     header = ["t", "tau_M", "theta_M", "theta_L", "comment"]
-    rows = [[f"{k * DT!r}", "0.1", f"{k * 1e-3!r}", f"{k * 1e-3!r}", "ok"] for k in range(5)]
+    rows = [[f"{k * DT!r}", "0.1", f"{k * 1e-3!r}", f"{k * 0.9e-3!r}", "ok"] for k in range(5)]
     if edit is not None:
         edit(rows)
     return _write_csv(tmp_path / "log.csv", header, rows)
@@ -94,7 +94,7 @@ def test_custom_column_names(tmp_path):
 def test_encoder_counts_and_torque_constant_convert_to_si(tmp_path):
     rng = np.random.default_rng(4)
     counts_M = rng.integers(-(2**BITS), 2**BITS, N)
-    counts_L = rng.integers(-(2**BITS), 2**BITS, N)
+    counts_L = counts_M + rng.integers(-1000, 1000, N)  # a twist of up to 6 mrad: plausible
     current = rng.normal(0.0, 2.0, N)  # A
     kt = 0.35  # N m/A
     np.savez(
@@ -330,8 +330,8 @@ def test_fast_and_precise_csv_readers_agree(tmp_path):
         "t": np.arange(n) * DT,
         "tau_M": rng.normal(size=n),
         "theta_M": rng.normal(size=n),
-        "theta_L": rng.normal(size=n),
     }
+    c["theta_L"] = c["theta_M"] + rng.normal(scale=1e-3, size=n)  # a plausible twist
     path = write_log_csv(tmp_path / "big.csv", **c, extra={"r": rng.normal(size=n)})
     text = path.read_text().splitlines()
     # Comment and blank lines, padded header names: the fast path handles them too.
@@ -356,3 +356,111 @@ def test_fast_csv_path_failure_keeps_the_line_numbers(tmp_path):
     path.write_text("# comment\n" + text)
     msg = _error(path)
     assert "row 3 (line 5)" in msg and "'theta_L'" in msg and "not finite" in msg
+
+
+# ----------------------------------------------------------------------------- units sanity
+# Reference: the envelope of twoinertia.limits (LOG_DT, LOG_MAX_TWIST_SPAN_RAD) and the
+# encoder quantum 2 pi / 2**b rad = 360 / 2**b deg.
+
+
+@pytest.mark.parametrize("bits", [12, 16, 20, 24])
+def test_degree_steps_are_told_from_radian_steps(tmp_path, bits):
+    from twoinertia.limits import PlausibilityWarning
+
+    c = _columns()
+    q = 2 * math.pi / 2**bits
+    rad = {
+        **c,
+        "theta_M": np.round(c["theta_M"] / q) * q,
+        "theta_L": np.round(c["theta_L"] / q) * q,
+    }
+    np.savez(tmp_path / "rad.npz", **rad)
+    read_log(tmp_path / "rad.npz")  # no warning, no error: warnings are errors here
+    deg = {**rad, "theta_M": np.degrees(rad["theta_M"]), "theta_L": np.degrees(rad["theta_L"])}
+    np.savez(tmp_path / "deg.npz", **deg)
+    msg = _error(tmp_path / "deg.npz")
+    assert f"360/2**{bits}" in msg and "--angle-unit deg" in msg
+    with pytest.warns(PlausibilityWarning, match="degrees"):
+        read_log(tmp_path / "deg.npz", force=True)
+    np.testing.assert_allclose(
+        read_log(tmp_path / "deg.npz", angle_unit="deg").theta_M, rad["theta_M"], rtol=1e-14
+    )
+
+
+@pytest.mark.parametrize(("scale", "unit"), [(1e3, "ms"), (1e6, "us")])
+def test_a_time_column_in_ms_or_us_is_named_and_converted(tmp_path, scale, unit):
+    c = _columns()
+    np.savez(tmp_path / "t.npz", **{**c, "t": scale * c["t"]})
+    assert f"--time-unit {unit}" in _error(tmp_path / "t.npz")
+    log = read_log(tmp_path / "t.npz", time_unit=unit)
+    np.testing.assert_allclose(log.dt, DT, rtol=1e-12)
+
+
+def test_the_sample_step_envelope_edges(tmp_path):
+    from twoinertia.limits import LOG_DT
+
+    c = _columns()
+    for dt, ok in ((0.999 * LOG_DT.hi, True), (1.01 * LOG_DT.hi, False), (1.001 * LOG_DT.lo, True)):
+        np.savez(tmp_path / "e.npz", **{**c, "t": np.arange(N) * dt})
+        if ok:
+            assert read_log(tmp_path / "e.npz").dt == pytest.approx(dt, rel=1e-12)
+        else:
+            assert "sample step" in _error(tmp_path / "e.npz")
+
+
+def test_a_twist_span_beyond_the_envelope_is_refused(tmp_path):
+    from twoinertia.limits import LOG_MAX_TWIST_SPAN_RAD
+
+    c = _columns()
+    wide = c["theta_M"] - np.linspace(0, 1.01 * LOG_MAX_TWIST_SPAN_RAD, N)
+    np.savez(tmp_path / "w.npz", **{**c, "theta_L": wide})
+    assert "spans" in _error(tmp_path / "w.npz")
+    narrow = c["theta_M"] - np.linspace(0, 0.99 * LOG_MAX_TWIST_SPAN_RAD, N)
+    np.savez(tmp_path / "n.npz", **{**c, "theta_L": narrow})
+    read_log(tmp_path / "n.npz")
+
+
+def test_counts_without_encoder_bits_and_copied_columns(tmp_path):
+    c = _columns()
+    counts = {
+        **c,
+        "theta_M": np.round(c["theta_M"] / 6e-6),
+        "theta_L": np.round(c["theta_L"] / 6e-6),
+    }
+    np.savez(tmp_path / "c.npz", **counts)
+    assert "--encoder-bits" in _error(tmp_path / "c.npz")
+    np.savez(tmp_path / "d.npz", **{**c, "tau_M": c["theta_L"]})
+    msg = _error(tmp_path / "d.npz")
+    assert "'tau_M' and 'theta_L' hold identical values" in msg
+
+
+def test_bom_duplicates_and_delimiters_in_csv(tmp_path):
+    c = _columns()
+    good = write_log_csv(tmp_path / "g.csv", **c)
+    text = good.read_text()
+    (tmp_path / "bom.csv").write_text("\ufeff" + text, encoding="utf-8")
+    for fast in (True, False):
+        np.testing.assert_array_equal(read_log(tmp_path / "bom.csv", fast=fast).t, c["t"])
+    (tmp_path / "dup.csv").write_text(text.replace("theta_L", "theta_M", 1))
+    assert "'theta_M' appears 2 times" in _error(tmp_path / "dup.csv")
+    for sep, name in ((";", "';'"), ("\t", "tab"), ("|", "'|'")):
+        (tmp_path / "s.csv").write_text(text.replace(",", sep))
+        assert f"{name}-separated" in _error(tmp_path / "s.csv")
+
+
+def test_require_excitation(tmp_path):
+    from twoinertia.ident.logs import Log, require_excitation
+
+    c = _columns()
+    require_excitation(Log.from_columns(c, "ok"))
+    with pytest.raises(LogError, match="no excitation.*'tau_M'"):
+        require_excitation(Log.from_columns({**c, "tau_M": np.zeros(N)}, "flat"))
+
+
+def test_unquantized_and_radian_logs_are_not_taken_for_degrees(tmp_path):
+    for seed in range(20):
+        c = _columns(seed)
+        scale = 10.0 ** (seed % 5 - 2)  # angles from 1e-2 to 1e2 times those of _columns
+        np.savez(tmp_path / "u.npz", **{**c, "theta_M": scale * c["theta_M"]})
+        np.savez(tmp_path / "u.npz", **{**c, "theta_L": c["theta_M"] - 1e-3 * c["theta_L"]})
+        read_log(tmp_path / "u.npz")  # no error, no warning

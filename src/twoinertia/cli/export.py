@@ -10,7 +10,6 @@ from twoinertia.cli._common import (
     add_force,
     add_json,
     add_params,
-    output_dir,
     output_file,
     plant_params,
     print_json,
@@ -31,7 +30,7 @@ def run_export(args: argparse.Namespace) -> int:
 
     params = plant_params(args.params, dt=args.dt)
     if args.format == "c":
-        paths = write_plant_c(params, output_dir(args.out, "--out"), args.dt)
+        paths = write_plant_c(params, args.out, args.dt)  # checks the directory itself
     else:
         paths = [build_plant_fmu(params, output_file(args.out, "--out", ".fmu"), args.dt)]
     if args.json:

@@ -256,17 +256,29 @@ def _whole_numbers(a: NDArray[np.float64]) -> bool:
     return bool(np.all(a == np.round(a)) and np.any(np.abs(np.diff(a)) >= 1.0))
 
 
-def _degree_bits(steps: NDArray[np.float64]) -> int | None:
-    """b if the smallest angle step is ``360 / 2**b`` degrees (and not ``2 pi / 2**b`` rad)."""
-    pos = steps[steps > 0.0]
-    if pos.size == 0:
-        return None
-    q = float(np.min(pos))
-    for full, unit in ((2.0 * math.pi, "rad"), (360.0, "deg")):
-        b = math.log2(full / q)
-        if abs(b - round(b)) < 1e-6 and 8 <= round(b) <= 40:
-            return None if unit == "rad" else round(b)
+_QUANTUM_BITS = range(8, 31)  # encoder resolutions looked for [bit/rev]
+_QUANTUM_TOL = 1e-4  # a step is a multiple of a quantum within this fraction of it
+
+
+def _quantum_bits(steps: NDArray[np.float64], full_turn: float) -> int | None:
+    """The coarsest b in `_QUANTUM_BITS` whose quantum ``full_turn / 2**b`` divides every step.
+
+    ``steps`` are positive: each must be a whole number (>= 1) of quanta.
+    """
+    for b in _QUANTUM_BITS:
+        r = steps / (full_turn / 2.0**b)
+        if np.all(r > 1.0 - _QUANTUM_TOL) and np.all(np.abs(r - np.round(r)) < _QUANTUM_TOL):
+            return b
     return None
+
+
+def _degree_bits(steps: NDArray[np.float64]) -> int | None:
+    """b if the angle steps are multiples of ``360 / 2**b`` degrees but not of any radian quantum."""
+    pos = np.unique(steps[steps > 0.0])  # sorted: a sample across the whole range
+    pos = pos[np.linspace(0, pos.size - 1, min(pos.size, 200)).astype(int)] if pos.size else pos
+    if pos.size == 0 or _quantum_bits(pos, 2.0 * math.pi) is not None:
+        return None
+    return _quantum_bits(pos, 360.0)
 
 
 def check_units(
@@ -311,10 +323,11 @@ def check_units(
 
     rng = limits.LOG_DT
     if log.dt not in rng:
-        unit = "ms" if log.dt > rng.hi and log.dt * 1e-3 >= rng.lo else "us"
+        units = [u for u, f in TIME_UNITS.items() if f < 1.0 and log.dt * f in rng]
         fix = (
-            f"is the time column in {unit}? give --time-unit {unit} (time_unit={unit!r})"
-            if log.dt > rng.hi
+            f"is the time column in {units[0]}? give --time-unit {units[0]}"
+            f" (time_unit={units[0]!r})"
+            if units
             else "is the time column in seconds?"
         )
         bad(
