@@ -461,6 +461,6 @@ def test_unquantized_and_radian_logs_are_not_taken_for_degrees(tmp_path):
     for seed in range(20):
         c = _columns(seed)
         scale = 10.0 ** (seed % 5 - 2)  # angles from 1e-2 to 1e2 times those of _columns
-        np.savez(tmp_path / "u.npz", **{**c, "theta_M": scale * c["theta_M"]})
-        np.savez(tmp_path / "u.npz", **{**c, "theta_L": c["theta_M"] - 1e-3 * c["theta_L"]})
+        wide = scale * c["theta_M"]
+        np.savez(tmp_path / "u.npz", **{**c, "theta_M": wide, "theta_L": wide - c["theta_L"]})
         read_log(tmp_path / "u.npz")  # no error, no warning

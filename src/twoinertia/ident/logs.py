@@ -273,7 +273,7 @@ def _quantum_bits(steps: NDArray[np.float64], full_turn: float) -> int | None:
 
 
 def _degree_bits(steps: NDArray[np.float64]) -> int | None:
-    """b if the angle steps are multiples of ``360 / 2**b`` degrees but not of any radian quantum."""
+    """b if the angle steps are multiples of ``360 / 2**b`` deg but of no radian quantum."""
     pos = np.unique(steps[steps > 0.0])  # sorted: a sample across the whole range
     pos = pos[np.linspace(0, pos.size - 1, min(pos.size, 200)).astype(int)] if pos.size else pos
     if pos.size == 0 or _quantum_bits(pos, 2.0 * math.pi) is not None:
