@@ -81,7 +81,7 @@ def reproduce(
     params : PlantParams, optional
         The plant (default Table I, eps = 6 mrad).
     progress : callable, optional
-        ``progress(done, total, message)`` after each step.
+        ``progress(done, total, message)`` when a case starts and after each step.
 
     Returns
     -------
@@ -114,6 +114,8 @@ def reproduce(
 
     results: dict[str, CaseResult] = {}
     for name in names:
+        if progress is not None:  # when it starts: a case can take seconds
+            progress(done, total, f"running case {name} ...")
         t0 = time.perf_counter()
         results[name] = CASES[name].run(params)
         tick(f"case {name} ({time.perf_counter() - t0:.2f} s)")

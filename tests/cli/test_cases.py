@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from twoinertia.cli import main
+from twoinertia.errors import ParameterError
 from twoinertia.scenarios import CASES
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -49,7 +50,7 @@ def test_run_json_and_writes_csv_and_png(tmp_path: Path, capsys) -> None:
     assert captured.err == ""
     with out.open() as fh:
         rows = list(csv.reader(fh))
-    assert rows[0][:3] == ["t", "theta_M", "theta_L"]
+    assert rows[0][:3] == ["t_s", "theta_M_rad", "theta_L_rad"]
     assert len(rows) == 1 + 2000  # header + 1 s at 2 kHz
     assert png.read_bytes().startswith(PNG)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv", "t.png"]  # no temp files
@@ -101,6 +102,7 @@ def test_reproduce_subset_shows_progress_and_passes_strict(tmp_path: Path, capsy
     argv = ["reproduce", "--out", str(out), "--only", "fig09_sine_nocomp,fig09_sine_invdz"]
     assert main([*argv, "--only", "fig09_sine_linear", "--strict"]) == 0
     captured = capsys.readouterr()
+    assert "[ 0/5] running case fig09_sine_nocomp ..." in captured.err  # when it starts
     assert "[ 1/5] case fig09_sine_nocomp" in captured.err
     assert "figure fig09.png" in captured.err
     assert "2 of 2 claims pass" in captured.out
@@ -156,3 +158,75 @@ def test_end_to_end_subprocess(tmp_path: Path) -> None:
     assert bad.returncode == 2
     assert bad.stderr.startswith("twoinertia: error: unknown case 'nope'")
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_run_json_settings_are_exactly_what_set_accepts(capsys) -> None:
+    assert main(["run", "fig16_models", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    case = CASES["fig16_models"]
+    assert list(res["settings"]) == list(case.defaults)
+    assert case.settings(**res["settings"]) == res["settings"]  # every one is accepted back
+    assert "K_sig_tuned" in res["derived"] and "K_sig_tuned" not in res["settings"]
+
+
+@pytest.mark.slow
+def test_csv_columns_of_every_case_follow_one_scheme() -> None:
+    # The scheme of the metrics and settings: <name>_<unit>, dimensionless without a unit.
+    from twoinertia.cli.cases import UNIT_SUFFIXES, csv_column
+
+    for name, case in CASES.items():
+        cols = [csv_column(k) for k in case.run().table()]
+        assert len(set(cols)) == len(cols), name
+        for c in cols:
+            assert c.endswith(UNIT_SUFFIXES) or "coh" in c or "poles" in c, (name, c)
+
+
+def test_csv_column_names_by_symbol() -> None:
+    from twoinertia.cli.cases import csv_column
+
+    expected = {
+        "t": "t_s",
+        "T_s": "T_s_Nm",  # the joint torque, not seconds
+        "T_s_hat": "T_s_hat_Nm",
+        "theta_M": "theta_M_rad",
+        "omega_M_ref": "omega_M_ref_rad_s",
+        "d_L": "d_L_Nm",
+        "H_M_fit_re": "H_M_fit_re_rad_per_Nm",
+        "t_s": "t_s",
+        "width_rad": "width_rad",
+        "coh_M": "coh_M",
+    }
+    assert {k: csv_column(k) for k in expected} == expected
+    with pytest.raises(ParameterError, match="speed"):
+        csv_column("speed")
+
+
+def test_partial_reproduce_names_what_it_did_not_check(
+    tmp_path: Path, capsys, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import twoinertia.cli.cases
+    from twoinertia.scenarios import CLAIMS
+
+    argv = ["reproduce", "--out", str(tmp_path / "rep"), "--only", "fig16_models"]
+    monkeypatch.setattr(twoinertia.cli.cases, "kernels_cold", lambda: True)
+    assert main(argv) == 0
+    out, err = capsys.readouterr()
+    assert err.startswith("compiling kernels (first run only")
+    assert "not checked or drawn: their cases did not run (add them to --only)" in out
+    claim = next(c for c in CLAIMS if "fig16_models" not in c.cases)
+    assert f"claim {claim.id}: needs {', '.join(claim.cases)}" in out
+    assert main([*argv, "--json"]) == 0
+    skipped = json.loads(capsys.readouterr().out)["not_checked"]
+    assert skipped["claims"][claim.id] == list(claim.cases)
+    assert "fig16_preset_matches_rule" not in skipped["claims"]
+
+
+def test_cold_kernel_cache_is_detected(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from twoinertia.cli.cases import kernels_cold
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    assert kernels_cold(tmp_path)
+    (tmp_path / "__pycache__").mkdir()
+    assert kernels_cold(tmp_path)
+    (tmp_path / "__pycache__" / "engine._run-284.py311.nbi").write_bytes(b"")
+    assert not kernels_cold(tmp_path)

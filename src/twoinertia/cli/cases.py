@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,7 @@ from twoinertia.cli._common import (
 )
 from twoinertia.errors import ParameterError
 
-__all__ = ["register"]
+__all__ = ["UNIT_SUFFIXES", "csv_column", "kernels_cold", "register"]
 
 
 def _overrides(pairs: list[str] | None) -> dict[str, str]:
@@ -39,11 +40,58 @@ def _overrides(pairs: list[str] | None) -> dict[str, str]:
     return out
 
 
+# The CSV columns of every case are named ``<name>_<unit>`` (the scheme of the metrics and
+# settings: rms_error_Nm, freq_Hz); dimensionless columns (coherence, poles) have no unit.
+# Names the cases give without a unit get it from their paper symbol.
+UNIT_SUFFIXES = ("_s", "_rad", "_rad_s", "_Nm", "_Hz", "_rad_per_Nm")
+_SYMBOL_UNITS = {
+    "t": "s",
+    "theta": "rad",
+    "dtheta": "rad",
+    "omega": "rad_s",
+    "dw": "rad_s",
+    "T": "Nm",
+    "tau": "Nm",
+    "d": "Nm",
+    "H": "rad_per_Nm",
+}
+_DIMENSIONLESS = ("coh", "poles")
+
+
+def csv_column(name: str) -> str:
+    """The CSV column of the signal ``name``: ``<name>_<unit>`` (see `UNIT_SUFFIXES`).
+
+    ``T_s`` -> ``T_s_Nm``, ``theta_M`` -> ``theta_M_rad``, ``H_M_fit_re`` ->
+    ``H_M_fit_re_rad_per_Nm``; names already ending in a unit, and
+    dimensionless ones (``coh_M``, ``*_poles_re``), are kept.
+
+    Parameters
+    ----------
+    name : str
+        A column of `twoinertia.scenarios.CaseResult.table`.
+
+    Raises
+    ------
+    ParameterError
+        For a name whose unit is unknown (a new signal needs its symbol here).
+    """
+    parts = name.split("_")
+    if any(p in _DIMENSIONLESS for p in parts):
+        return name
+    unit = _SYMBOL_UNITS.get(parts[0])
+    if unit is None:  # not a paper symbol: the case named it with its unit
+        if not name.endswith(UNIT_SUFFIXES):
+            raise ParameterError(f"CSV column {name!r}: no unit known for {parts[0]!r}")
+        return name
+    # By the symbol first: T_s is a torque (T -> N m), not a time in seconds.
+    return name if name.endswith(f"_{unit}") else f"{name}_{unit}"
+
+
 def _write_csv(path: Path, table: dict[str, Any]) -> None:
     """Write the columns of ``table`` as CSV (shortest round-trip float text), atomically."""
     import numpy as np
 
-    cols = {k: np.asarray(v, dtype=float).ravel() for k, v in table.items()}
+    cols = {csv_column(k): np.asarray(v, dtype=float).ravel() for k, v in table.items()}
     n = max(c.size for c in cols.values())
     # Data of unequal lengths (e.g. FRF and per-traversal results): keep the longest.
     cols = {k: c for k, c in cols.items() if c.size == n}
@@ -52,6 +100,26 @@ def _write_csv(path: Path, table: dict[str, Any]) -> None:
         w.writerow(list(cols))
         for row in zip(*cols.values(), strict=True):
             w.writerow([repr(float(x)) for x in row])
+
+
+def kernels_cold(package_dir: Path | None = None) -> bool:
+    """True if numba's cache holds no compiled closed loop yet (the first run compiles).
+
+    Cheap: looks for the index file of the engine's loop kernel in the
+    package's ``__pycache__`` and under ``NUMBA_CACHE_DIR``.
+
+    Parameters
+    ----------
+    package_dir : Path, optional
+        The installed package (default: that of ``twoinertia``).
+    """
+    import twoinertia
+
+    package_dir = Path(twoinertia.__file__).parent if package_dir is None else package_dir
+    roots = [package_dir / "__pycache__"]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        roots.append(Path(os.environ["NUMBA_CACHE_DIR"]))
+    return not any(next(r.rglob("engine._run-*.nbi"), None) for r in roots if r.is_dir())
 
 
 def _fmt(v: Any) -> str:
@@ -104,12 +172,15 @@ def run_run(args: argparse.Namespace) -> int:
         from twoinertia.plots import plot_case, save_png
 
         save_png(plot_case(result), plot)
+    settable = {k: v for k, v in result.settings.items() if k in case.defaults}
+    derived = {k: v for k, v in result.settings.items() if k not in case.defaults}
     if args.json:
         payload: dict[str, Any] = {
             "case": result.name,
             "figure": result.figure,
             "metrics": result.metrics,
-            "settings": result.settings,
+            "settings": settable,  # exactly what --set accepts
+            "derived": derived,
         }
         payload.update({k: str(v) for k, v in (("out", out), ("plot", plot)) if v is not None})
         print_json(payload)
@@ -120,10 +191,8 @@ def run_run(args: argparse.Namespace) -> int:
     for k, v in result.metrics.items():
         print(f"    {k:<{width}}  {_fmt(v)}")
     print("  settings (change with --set KEY=VALUE)")
-    derived = {k: v for k, v in result.settings.items() if k not in case.defaults}
-    for k, v in result.settings.items():
-        if k not in derived:
-            print(f"    {k:<{width}}  {_fmt(v)}")
+    for k, v in settable.items():
+        print(f"    {k:<{width}}  {_fmt(v)}")
     if derived:
         print("  derived from the settings")
         for k, v in derived.items():
@@ -158,10 +227,13 @@ def run_reproduce(args: argparse.Namespace) -> int:
     def tick(done: int, total: int, message: str) -> None:
         progress(f"[{done:>2}/{total}] {message}")
 
+    if kernels_cold():
+        progress("compiling kernels (first run only; later runs load them from the cache) ...")
     payload = reproduce(out, only=only, params=params, progress=tick)
     claims = payload["claims"]
     failed = [c["id"] for c in claims if not c["passed"]]
     report = out / "index.html"
+    skipped = _skipped(set(payload["cases"]))
     if args.json:
         print_json(
             {
@@ -172,13 +244,35 @@ def run_reproduce(args: argparse.Namespace) -> int:
                 "failed": failed,
                 "claims": claims,
                 "cases": payload["cases"],
+                "not_checked": skipped,
             }
         )
     else:
         for c in claims:
             print(f"{'PASS' if c['passed'] else 'FAIL'}  {c['id']}: {c['evidence']}")
         print(f"{len(claims) - len(failed)} of {len(claims)} claims pass; report: {report}")
+        if skipped["claims"] or skipped["figures"]:
+            print("not checked or drawn: their cases did not run (add them to --only)")
+            for kind in ("claims", "figures"):
+                for name, missing in skipped[kind].items():
+                    print(f"  {kind[:-1]} {name}: needs {', '.join(missing)}")
     return 1 if args.strict and failed else 0
+
+
+def _skipped(ran: set[str]) -> dict[str, dict[str, list[str]]]:
+    """The claims and figures left out of a partial run, each with the cases it still needs."""
+    from twoinertia.plots import FIGURES
+    from twoinertia.scenarios import CLAIMS
+
+    def missing(items: Any) -> dict[str, list[str]]:
+        out = {}
+        for item in items:
+            need = [c for c in item.cases if c not in ran]
+            if need:
+                out[item.id] = need
+        return out
+
+    return {"claims": missing(CLAIMS), "figures": missing(FIGURES)}
 
 
 def register(subparsers: Any) -> None:
