@@ -434,7 +434,8 @@ def default_dt() -> float:
 def check_settings(case: str, settings: Mapping[str, Any], *, dt: float | None = None) -> None:
     """Check the values of a case's settings (after type conversion) before it runs.
 
-    By name: ``seed`` an integer >= 0; ``duration_s`` > 0 and within memory
+    By name: ``seed`` an integer >= 0; ``duration_s`` a whole number >= 2 of
+    ``dt`` and within memory
     (`check_samples`); every ``*_Hz`` in (0, Nyquist); the times ``t_*_s``
     >= 0 and before ``duration_s``; every other ``*_s`` (periods) > 0; ``eps_mrad`` in the
     envelope of ``eps``; ``n_points`` >= 2 and within memory; ``K_sig``, ``a``,
@@ -462,10 +463,14 @@ def check_settings(case: str, settings: Mapping[str, Any], *, dt: float | None =
         if key == "seed":
             check_seed(f"{where} seed", v)
         elif key == "duration_s":
-            if not v > 0:
-                raise ParameterError(f"{where} duration_s = {v!r} s must be > 0")
+            n = round(v / dt) if v > 0 else 0
+            if n < 2 or abs(v / dt - n) > 1e-6 * n:
+                raise ParameterError(
+                    f"{where} duration_s = {v!r} s must be a whole number (>= 2) of sampling"
+                    f" periods dt = {dt:g} s; give e.g. duration_s = {max(n, 2) * dt:g}"
+                )
             check_samples(
-                round(v / dt),
+                n,
                 what=f"{where} duration_s = {v:g} s at dt = {dt:g} s",
                 hint="give a shorter duration_s",
             )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from twoinertia.cli._common import (
@@ -38,10 +39,13 @@ def run_analyze(args: argparse.Namespace) -> int:
     print("Two-inertia plant (Fig. 3)")
     for k, v in params.to_dict().items():
         print(f"  {k:10s} = {v:<12.6g} {units[k]}")
-    print(f"  resonance      {s['f_resonance_Hz']:8.2f} Hz  (zeta {s['zeta_resonance']:.4f})")
-    print(
-        f"  antiresonance  {s['f_antiresonance_Hz']:8.2f} Hz  (zeta {s['zeta_antiresonance']:.4f})"
-    )
+    for key in ("resonance", "antiresonance"):
+        f, zeta = s[f"f_{key}_Hz"], s[f"zeta_{key}"]
+        if math.isfinite(f):
+            print(f"  {key:14s} {f:8.2f} Hz  (zeta {zeta:.4f})")
+        else:  # summary gives NaN for a pair of real roots
+            undamped = s[f"f_{key}_undamped_Hz"]
+            print(f"  {key:14s}     none: overdamped (real roots; undamped {undamped:.4g} Hz)")
     print(
         f"  paper's text: resonance {paper['f_resonance_Hz']:g} Hz, antiresonance"
         f" {paper['f_antiresonance_Hz']:g} Hz (Table I gives the values above)"

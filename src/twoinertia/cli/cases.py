@@ -165,6 +165,9 @@ def run_run(args: argparse.Namespace) -> int:
     overrides = _overrides(args.set)
     out = None if args.out is None else output_file(args.out, "--out", ".csv")
     plot = None if args.plot is None else output_file(args.plot, "--plot", ".png")
+    case.settings(**overrides)  # checked before the kernels load
+    if kernels_cold():
+        progress("compiling kernels (first run only; later runs load them from the cache) ...")
     result = case.run(params, **overrides)
     if out is not None:
         _write_csv(out, result.table())
