@@ -43,7 +43,7 @@ def _overrides(pairs: list[str] | None) -> dict[str, str]:
 # The CSV columns of every case are named ``<name>_<unit>`` (the scheme of the metrics and
 # settings: rms_error_Nm, freq_Hz); dimensionless columns (coherence, poles) have no unit.
 # Names the cases give without a unit get it from their paper symbol.
-UNIT_SUFFIXES = ("_s", "_rad", "_rad_s", "_Nm", "_Hz", "_rad_per_Nm")
+UNIT_SUFFIXES = ("_s", "_rad", "_rad_s", "_Nm", "_Hz", "_pct", "_rad_per_Nm")
 _SYMBOL_UNITS = {
     "t": "s",
     "theta": "rad",

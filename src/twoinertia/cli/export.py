@@ -64,6 +64,8 @@ def run_export(args: argparse.Namespace) -> int:
         also ``design``, ``compensation``, ``mode``, ``write_design``.
     """
     written: list[Path] = []
+    if args.format == "fmu":
+        output_file(args.out, "--out", ".fmu")  # before any work (the C directory: by write_*_c)
     if args.model == "plant":
         from twoinertia.export import build_plant_fmu, write_plant_c
 
@@ -76,7 +78,7 @@ def run_export(args: argparse.Namespace) -> int:
         if args.format == "c":
             paths = write_plant_c(params, args.out, dt)  # checks the directory itself
         else:
-            paths = [build_plant_fmu(params, output_file(args.out, "--out", ".fmu"), dt)]
+            paths = [build_plant_fmu(params, args.out, dt)]
     else:
         from twoinertia.export import build_controller_fmu, write_controller_c
         from twoinertia.export.design_file import save_design
@@ -92,7 +94,7 @@ def run_export(args: argparse.Namespace) -> int:
         if args.format == "c":
             paths = write_controller_c(design, args.out)
         else:
-            paths = [build_controller_fmu(design, output_file(args.out, "--out", ".fmu"))]
+            paths = [build_controller_fmu(design, args.out)]
         if args.write_design is not None:
             source = args.design or args.params or "Table I"
             written = [save_design(design, args.write_design, [f"designed for {source}"])]
