@@ -55,6 +55,7 @@ import contextvars
 import functools
 import math
 import os
+import sys
 import warnings
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -91,10 +92,11 @@ __all__ = [
 
 FORCE_HINT = "use --force to override (force=True in Python)"
 
-BYTES_PER_SAMPLE = 512
-"""Upper bound of the memory one simulated sample costs [byte]: the engine's log
-(9 float64 signals), the controller's extra signals, the inputs, the trace and
-the copies the metrics make (about 64 float64 in all)."""
+BYTES_PER_SAMPLE = 1024
+"""Upper bound of the memory one simulated sample costs [byte]: the engine's log,
+the controller's extra signals, the inputs, the trace and the copies the metrics
+make. Measured peaks (tracemalloc, 8 s runs): 200-220 B a sample for the closed-loop
+cases, 806 B for `twoinertia.ident.experiments.frf_experiment` (multisine synthesis)."""
 
 LOG_MAX_TWIST_SPAN_RAD = 0.5
 """Largest plausible peak-to-peak torsion angle ``theta_M - theta_L`` of a log [rad]."""
@@ -103,7 +105,7 @@ MAX_FIT_RESIDUAL = 0.5
 """Largest relative residual of a two-inertia fit taken as a fit [-] (good fits: < 0.1;
 a log without usable excitation gives about 1)."""
 
-_RATE_MAX = math.sqrt(1.7976931348623157e308)  # a rate whose square is still finite
+_RATE_MAX = math.sqrt(sys.float_info.max)  # a rate whose square is still finite
 
 
 class PlausibilityWarning(UserWarning):
