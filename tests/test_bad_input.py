@@ -258,6 +258,11 @@ CLI_CASES: list[tuple[str, list[str], str]] = [
         ["identify", "frf", "{d}/good.csv", "--write-params", "p.txt"],
         "--write-params",
     ),
+    (
+        "identify-eps-big",
+        ["identify", "frf", "{d}/good.csv", "--write-params", "p.toml", "--eps", "0.5"],
+        r"fit of .*eps = 0\.5 rad",
+    ),
     ("identify-eps-alone", ["identify", "frf", "{d}/good.csv", "--eps", "0.004"], "--eps"),  # issue
     ("experiment-out-txt", ["experiment", "frf", "--out", "x.txt"], "--out"),
     ("export-fmu-zip", ["export", "fmu", "plant", "--out", "x.zip"], r"\.fmu"),

@@ -88,6 +88,7 @@ def reproduce(
     only: Iterable[str] | None = None,
     params: PlantParams | None = None,
     progress: Progress | None = None,
+    started: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Run the cases, check the claims, write metrics.json, the PNGs and index.html.
 
@@ -101,7 +102,9 @@ def reproduce(
     params : PlantParams, optional
         The plant (default Table I, eps = 6 mrad).
     progress : callable, optional
-        ``progress(done, total, message)`` when a case starts and after each step.
+        ``progress(done, total, message)`` after each step.
+    started : callable, optional
+        ``started(case)`` when a case starts.
 
     Returns
     -------
@@ -134,8 +137,8 @@ def reproduce(
 
     results: dict[str, CaseResult] = {}
     for name in names:
-        if progress is not None:  # when it starts: a case can take seconds
-            progress(done, total, f"running case {name} ...")
+        if started is not None:  # a case can take seconds: say so when it starts
+            started(name)
         t0 = time.perf_counter()
         results[name] = CASES[name].run(params)
         tick(f"case {name} ({time.perf_counter() - t0:.2f} s)")

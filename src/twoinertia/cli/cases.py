@@ -232,7 +232,11 @@ def run_reproduce(args: argparse.Namespace) -> int:
 
     if kernels_cold():
         progress("compiling kernels (first run only; later runs load them from the cache) ...")
-    payload = reproduce(out, only=only, params=params, progress=tick)
+
+    def started(name: str) -> None:
+        progress(f"        running case {name} ...")
+
+    payload = reproduce(out, only=only, params=params, progress=tick, started=started)
     claims = payload["claims"]
     failed = [c["id"] for c in claims if not c["passed"]]
     report = out / "index.html"

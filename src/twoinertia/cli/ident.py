@@ -117,7 +117,9 @@ def run_identify_frf(args: argparse.Namespace) -> int:
     eps = PlantParams.eps if args.eps is None else args.eps
     if written is not None:
         std = {k: fit.std[k] for k in ("J_M", "J_L", "K", "D_M", "D_L")}
-        save_params(fit.to_params(eps=eps), written, uncertainty=std)
+        fitted = fit.to_params(eps=eps)
+        limits.check_plant(fitted, dt=log.dt, source=f"fit of {log.source}")  # what design reads
+        save_params(fitted, written, uncertainty=std)
         if args.eps is None:
             notes.append(
                 f"eps is not identifiable from the FRF: {written} holds the"
@@ -239,6 +241,7 @@ def run_identify_bench(args: argparse.Namespace) -> int:
     result = identify_bench(
         frf_log, _read(args, args.backlash), period_s=args.period_s, c_contact=args.c_contact
     )
+    limits.check_plant(result.params, dt=frf_log.dt, source=f"bench of {frf_log.source}")
     result.write_params(written)
     if plot is not None:
         from twoinertia.ident.plots import plot_bench
