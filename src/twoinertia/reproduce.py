@@ -88,6 +88,7 @@ def reproduce(
     only: Iterable[str] | None = None,
     params: PlantParams | None = None,
     progress: Progress | None = None,
+    started: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Run the cases, check the claims, write metrics.json, the PNGs and index.html.
 
@@ -102,6 +103,8 @@ def reproduce(
         The plant (default Table I, eps = 6 mrad).
     progress : callable, optional
         ``progress(done, total, message)`` after each step.
+    started : callable, optional
+        ``started(case)`` when a case starts.
 
     Returns
     -------
@@ -134,6 +137,8 @@ def reproduce(
 
     results: dict[str, CaseResult] = {}
     for name in names:
+        if started is not None:  # a case can take seconds: say so when it starts
+            started(name)
         t0 = time.perf_counter()
         results[name] = CASES[name].run(params)
         tick(f"case {name} ({time.perf_counter() - t0:.2f} s)")

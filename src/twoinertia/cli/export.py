@@ -8,6 +8,7 @@ from typing import Any
 
 from twoinertia.cli._common import (
     add_command,
+    add_force,
     add_json,
     add_params,
     output_file,
@@ -43,9 +44,10 @@ def _controller_design(args: argparse.Namespace) -> Any:
 
     options = {"mode": args.mode} if args.mode is not None else {}
     compensation = args.compensation or "none"
+    dt = _DEFAULT_DT if args.dt is None else args.dt
     design = design_controller(
-        plant_params(args.params),
-        dt=_DEFAULT_DT if args.dt is None else args.dt,
+        plant_params(args.params, dt=dt),
+        dt=dt,
         compensation="none" if compensation == "sigmoid" else compensation,
         **options,
     )
@@ -62,6 +64,8 @@ def run_export(args: argparse.Namespace) -> int:
         also ``design``, ``compensation``, ``mode``, ``write_design``.
     """
     written: list[Path] = []
+    if args.format == "fmu":
+        output_file(args.out, "--out", ".fmu")  # before any work (the C directory: by write_*_c)
     if args.model == "plant":
         from twoinertia.export import build_plant_fmu, write_plant_c
 
@@ -69,10 +73,10 @@ def run_export(args: argparse.Namespace) -> int:
             if getattr(args, option) is not None:
                 flag = "--" + option.replace("_", "-")
                 raise ParameterError(f"{flag} is for the controller; drop it to export the plant")
-        params = plant_params(args.params)
         dt = _DEFAULT_DT if args.dt is None else args.dt
+        params = plant_params(args.params, dt=dt)
         if args.format == "c":
-            paths = write_plant_c(params, args.out, dt)
+            paths = write_plant_c(params, args.out, dt)  # checks the directory itself
         else:
             paths = [build_plant_fmu(params, args.out, dt)]
     else:
@@ -145,6 +149,7 @@ def register(subparsers: Any) -> None:
             help="the exact backlash plant, or the Fig. 7 controller",
         )
         add_params(q)
+        add_force(q)
         q.add_argument(
             "--dt",
             type=float,
