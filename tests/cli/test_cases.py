@@ -179,7 +179,8 @@ def test_csv_columns_of_every_case_follow_one_scheme() -> None:
         cols = [csv_column(k) for k in case.run().table()]
         assert len(set(cols)) == len(cols), name
         for c in cols:
-            assert c.endswith(UNIT_SUFFIXES) or "coh" in c or "poles" in c, (name, c)
+            dimensionless = c == "fault_code" or "coh" in c or "poles" in c
+            assert c.endswith(UNIT_SUFFIXES) or dimensionless, (name, c)
 
 
 def test_csv_column_names_by_symbol() -> None:
@@ -196,6 +197,7 @@ def test_csv_column_names_by_symbol() -> None:
         "t_s": "t_s",
         "width_rad": "width_rad",
         "coh_M": "coh_M",
+        "fault_code": "fault_code",  # the supervisor's bit field: no unit
     }
     assert {k: csv_column(k) for k in expected} == expected
     with pytest.raises(ParameterError, match="speed"):

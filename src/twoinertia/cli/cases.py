@@ -41,7 +41,8 @@ def _overrides(pairs: list[str] | None) -> dict[str, str]:
 
 
 # The CSV columns of every case are named ``<name>_<unit>`` (the scheme of the metrics and
-# settings: rms_error_Nm, freq_Hz); dimensionless columns (coherence, poles) have no unit.
+# settings: rms_error_Nm, freq_Hz); dimensionless columns (coherence, poles, the
+# supervisor's fault code) have no unit.
 # Names the cases give without a unit get it from their paper symbol.
 UNIT_SUFFIXES = ("_s", "_rad", "_rad_s", "_Nm", "_Hz", "_pct", "_rad_per_Nm")
 _SYMBOL_UNITS = {
@@ -55,7 +56,7 @@ _SYMBOL_UNITS = {
     "d": "Nm",
     "H": "rad_per_Nm",
 }
-_DIMENSIONLESS = ("coh", "poles")
+_DIMENSIONLESS = ("coh", "poles", "code")
 
 
 def csv_column(name: str) -> str:
@@ -63,7 +64,7 @@ def csv_column(name: str) -> str:
 
     ``T_s`` -> ``T_s_Nm``, ``theta_M`` -> ``theta_M_rad``, ``H_M_fit_re`` ->
     ``H_M_fit_re_rad_per_Nm``; names already ending in a unit, and
-    dimensionless ones (``coh_M``, ``*_poles_re``), are kept.
+    dimensionless ones (``coh_M``, ``*_poles_re``, ``fault_code``), are kept.
 
     Parameters
     ----------
