@@ -93,9 +93,7 @@ def _readings(tr, fault: Fault) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     elif fault.kind == "stuck":
         th[i][k0:k1] = th[i][k0]
     elif fault.kind == "jump":
-        th[i][k0:k1] = quantize_angles(tr.theta_M if i == 0 else tr.theta_L, 20)[k0:k1] + (
-            fault.counts * Q20
-        )
+        th[i][k0:k1] += fault.counts * Q20
     elif fault.kind == "dropped":
         valid[k0:k1] = False
     return th[0], th[1], valid
@@ -132,7 +130,6 @@ def test_without_a_fault_the_supervised_commands_are_the_bare_ones(clean) -> Non
     assert not np.any(clean.extra["fault_code"])
 
 
-@pytest.mark.slow
 def test_no_false_alarm_in_any_case_or_on_noisy_benches() -> None:
     """Every case (its fault-free traces) and the bench cases with other noise seeds."""
     for name, case in CASES.items():

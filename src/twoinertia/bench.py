@@ -192,7 +192,7 @@ def run_bench(
     if T_max != design.T_max:
         design = design.replace(T_max=T_max)
     fault = config.fault
-    sensor_fault = fault is not None and fault.kind == "torque_sensor"
+    sensor_fault = fault if fault is not None and fault.kind == "torque_sensor" else None
     trace = simulate(
         params,
         design,
@@ -204,13 +204,13 @@ def run_bench(
         delay=config.delay,
         T_M_noise=_noise(rng_motor, config.motor_torque_noise_Nm, n),
         x0=x0,
-        fault=None if sensor_fault else fault,
+        fault=fault if sensor_fault is None else None,
     )
     sensor = LowPass1(config.torque_sensor_cutoff_Hz, design.dt).simulate(trace.T_s)
     noise = _noise(rng_sensor, config.torque_sensor_noise_Nm, n)
     if noise is not None:
         sensor = sensor + noise
-    if sensor_fault:
-        k0, k1 = fault.samples(design.dt, n)  # type: ignore[union-attr]
-        sensor[k0:k1] = fault.reading_Nm  # type: ignore[union-attr]
+    if sensor_fault is not None:  # the controller does not read it: only the log changes
+        k0, k1 = sensor_fault.samples(design.dt, n)
+        sensor[k0:k1] = sensor_fault.reading_Nm
     return _replace(trace, extra={**trace.extra, "T_s_measured": sensor})

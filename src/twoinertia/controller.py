@@ -115,6 +115,7 @@ __all__ = [
     "BLOCK_SIGNALS",
     "COEF",
     "FAULT_CODE",
+    "FAULT_LATCHED",
     "OUT",
     "STATE",
     "ControllerDesign",

@@ -65,6 +65,26 @@ sensor is not one of them (the controller uses the RFOB estimate), so a
 torque-sensor failure cannot corrupt the command and is not checked
 (`twoinertia.faults`).
 
+Measured on the simulated bench (the design of the cases, 20-bit encoders,
+T_max = 5 N m; tests/test_faults.py, the case ``fig11_fault_jump_bench``): a
+NaN, a dropped sample, a load-encoder jump beyond the speed limit and a motor
+jump above about 250 counts (at 1 N m; 16 counts at rest) are flagged on the
+faulty sample itself; a motor encoder that sticks while the shaft moves fast
+reads as a jump at once, one that sticks at low speed is flagged 3 to 92 ms
+later (bench step and sine, several sticking times), after the blind velocity
+loop has wound the joint torque up to 2.9 N m. In every fault-free case of the
+reproduction the largest test statistic is 0.28 of its threshold (the motor
+jump bound), and no case trips.
+
+Where it stops holding: a plant outside ``model_error`` of the nominal one (a
+torque-constant study with ``torque_gain`` 4, say) or encoders coarser than
+``encoder_bits`` trip the motor-model checks without a sensor fault
+(`twoinertia.engine.simulate` then raises instead of stopping silently, and
+tells its ``encoder_bits`` to the supervisor); contact damping
+(``c_contact > 0``) is not in the shaft-torque bound; motor jumps below the
+model bound and load jumps below the speed limit pass (their velocity spike
+reaches the controller once).
+
 Defaults: ``omega_max = 1000 rad/s`` (about 9500 rpm, above the rated speed of
 servo motors of this size; the fastest case of the paper's reproduction, the
 free-load step of Fig. 8, reaches 99 rad/s); ``encoder_bits = 20`` (the
@@ -98,6 +118,7 @@ __all__ = [
     "describe",
     "latch",
     "safe_output",
+    "supervising",
 ]
 
 # Fault bits (module constants: numba compiles them as constants).
