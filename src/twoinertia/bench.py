@@ -58,7 +58,7 @@ from twoinertia.engine import LoadServo, Trace, n_steps, simulate
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
 from twoinertia.sensors import SensorConfig
 
-__all__ = ["BenchConfig", "run_bench"]
+__all__ = ["BenchConfig", "BenchRun", "bench_run", "run_bench"]
 
 
 @dataclass(frozen=True)
@@ -123,6 +123,68 @@ def _noise(rng: np.random.Generator, sigma: float, n: int) -> np.ndarray | None:
     return None if sigma == 0.0 else sigma * rng.standard_normal(n)
 
 
+@dataclass(frozen=True)
+class BenchRun:
+    """What one run on the bench hands the engine (`bench_run`).
+
+    Attributes
+    ----------
+    design : ControllerDesign
+        The design with the bench's torque limit ``min(design.T_max, config.T_max)``.
+    sensors : SensorConfig
+        The encoders and the design's own velocity estimator.
+    delay : bool
+        The computation delay.
+    servo : LoadServo or None
+        The load-side servo.
+    T_M_noise : ndarray or None
+        Motor-torque noise added to the applied torque [N m] (None: none).
+    sensor_rng : numpy.random.Generator
+        The stream of the torque sensor's noise.
+    """
+
+    design: ControllerDesign
+    sensors: SensorConfig
+    delay: bool
+    servo: LoadServo | None
+    T_M_noise: np.ndarray | None
+    sensor_rng: np.random.Generator
+
+
+def bench_run(design: ControllerDesign, config: BenchConfig, seed: int, n: int) -> BenchRun:
+    """The engine's inputs for ``n`` samples of ``design`` on the bench ``config``.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The controller.
+    config : BenchConfig
+        The bench.
+    seed : int
+        Seed of the motor-torque and torque-sensor noise (two spawned streams).
+    n : int
+        Number of samples.
+
+    Returns
+    -------
+    BenchRun
+    """
+    rng_motor, rng_sensor = (
+        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)
+    )
+    T_max = min(design.T_max, config.T_max)
+    if T_max != design.T_max:
+        design = design.replace(T_max=T_max)
+    return BenchRun(
+        design=design,
+        sensors=design.sensors(config.encoder_bits),
+        delay=config.delay,
+        servo=config.servo,
+        T_M_noise=_noise(rng_motor, config.motor_torque_noise_Nm, n),
+        sensor_rng=rng_sensor,
+    )
+
+
 def run_bench(
     params: PlantParams,
     design: ControllerDesign,
@@ -165,26 +227,21 @@ def run_bench(
     if not isinstance(config, BenchConfig):
         raise ParameterError(f"config must be a BenchConfig, got {type(config).__name__}")
     n = n_steps(duration, design.dt)
-    rng_motor, rng_sensor = (
-        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)
-    )
-    T_max = min(design.T_max, config.T_max)
-    if T_max != design.T_max:
-        design = design.replace(T_max=T_max)
+    run = bench_run(design, config, seed, n)
     trace = simulate(
         params,
-        design,
+        run.design,
         T_ref,
         duration,
-        servo=config.servo,
+        servo=run.servo,
         d_L=d_L,
-        sensors=design.sensors(config.encoder_bits),
-        delay=config.delay,
-        T_M_noise=_noise(rng_motor, config.motor_torque_noise_Nm, n),
+        sensors=run.sensors,
+        delay=run.delay,
+        T_M_noise=run.T_M_noise,
         x0=x0,
     )
     sensor = LowPass1(config.torque_sensor_cutoff_Hz, design.dt).simulate(trace.T_s)
-    noise = _noise(rng_sensor, config.torque_sensor_noise_Nm, n)
+    noise = _noise(run.sensor_rng, config.torque_sensor_noise_Nm, n)
     if noise is not None:
         sensor = sensor + noise
     return _replace(trace, extra={**trace.extra, "T_s_measured": sensor})

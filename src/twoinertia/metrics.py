@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from twoinertia._jit import kernel
 from twoinertia.params import ParameterError
 
 __all__ = [
@@ -49,6 +50,7 @@ __all__ = [
     "peak_abs",
     "peak_abs_around_reversals",
     "step_metrics",
+    "mean_over",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -59,6 +61,208 @@ _UNIFORM_RTOL = 1e-6
 # Slack (fraction of dt) when deciding whether a window ends inside the record, so that
 # a window ending exactly on the last sample is not lost to rounding.
 _EDGE_SLACK = 1e-9
+
+
+# --------------------------------------------------------------------------- kernels
+# ``t`` is validated (uniform, increasing) by the callers; kernels never allocate.
+
+
+@kernel
+def _first_at_or_after(t, v):
+    """Index of the first sample with ``t[k] >= v`` (``len(t)`` if none)."""
+    lo, hi = 0, t.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if t[mid] < v:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@kernel
+def window_span(t, lo, hi):
+    """Samples ``i0 <= k < i1`` of the closed window ``lo <= t[k] <= hi`` [s]."""
+    i0 = _first_at_or_after(t, lo)
+    i1 = i0
+    while i1 < t.shape[0] and t[i1] <= hi:
+        i1 += 1
+    return i0, i1
+
+
+@kernel
+def edge_slack(t):
+    """Slack (`_EDGE_SLACK` of the mean period) when testing a window against the record's ends."""
+    n = t.shape[0]
+    return _EDGE_SLACK * ((t[n - 1] - t[0]) / (n - 1))
+
+
+@kernel
+def rms_span(t, e, i0, i1):
+    """Trapezoidal RMS of ``e`` over the samples ``i0 .. i1 - 1`` (at least 2)."""
+    acc = 0.0
+    for k in range(i0, i1 - 1):
+        acc += 0.5 * (e[k + 1] * e[k + 1] + e[k] * e[k]) * (t[k + 1] - t[k])
+    return math.sqrt(acc / (t[i1 - 1] - t[i0]))
+
+
+@kernel
+def mean_span(x, i0, i1):
+    """Mean of ``x[i0:i1]`` (at least one sample)."""
+    acc = 0.0
+    for k in range(i0, i1):
+        acc += x[k]
+    return acc / (i1 - i0)
+
+
+@kernel
+def peak_span(x, i0, i1):
+    """``max |x[k]|`` over ``i0 <= k < i1`` (at least one sample)."""
+    best = 0.0
+    for k in range(i0, i1):
+        a = abs(x[k])
+        if a > best:
+            best = a
+    return best
+
+
+@kernel
+def reversals_into(t, ref, out):
+    """Write the reversal times of ``ref`` (`reversal_times`) into ``out``; return their number."""
+    m = 0
+    prev = -1
+    for k in range(ref.shape[0]):
+        r = ref[k]
+        if r == 0.0:
+            continue
+        if prev >= 0 and (r > 0.0) != (ref[prev] > 0.0):
+            if k == prev + 1:
+                ra, rb = ref[prev], r
+                ta, tb = t[prev], t[k]
+                out[m] = ta + (tb - ta) * ra / (ra - rb)
+            else:
+                out[m] = t[prev + 1]
+            m += 1
+        prev = k
+    return m
+
+
+@kernel
+def peaks_in_windows(t, x, revs, m, before, after, out):
+    """``out[i] = max |x|`` over ``[revs[i] - before, revs[i] + after]``; NaN past the record."""
+    n = t.shape[0]
+    slack = edge_slack(t)
+    for i in range(m):
+        lo = revs[i] - before
+        hi = revs[i] + after
+        out[i] = math.nan
+        if lo < t[0] - slack or hi > t[n - 1] + slack:
+            continue
+        i0, i1 = window_span(t, lo, hi)
+        if i1 > i0:
+            out[i] = peak_span(x, i0, i1)
+
+
+@kernel
+def stuck_in_windows(t, y, ref, revs, m, band, window, out):
+    """Stuck time after each reversal (`stuck_time_per_reversal`) into ``out`` [s]."""
+    n = t.shape[0]
+    dt = (t[n - 1] - t[0]) / (n - 1)
+    slack = _EDGE_SLACK * dt
+    for i in range(m):
+        t_r = revs[i]
+        end = t_r + window
+        if i + 1 < m and revs[i + 1] < end:
+            end = revs[i + 1]
+        elif end > t[n - 1] + slack:
+            out[i] = math.nan
+            continue
+        count = 0
+        k = _first_at_or_after(t, t_r)
+        while k < n and t[k] < end:
+            if abs(y[k]) <= band and abs(ref[k]) > band:
+                count += 1
+            k += 1
+        out[i] = dt * count
+
+
+@kernel
+def finite_mean(x, m):
+    """Mean of the finite entries of ``x[:m]`` (NaN if none)."""
+    acc = 0.0
+    count = 0
+    for i in range(m):
+        if math.isfinite(x[i]):
+            acc += x[i]
+            count += 1
+    return acc / count if count else math.nan
+
+
+@kernel
+def finite_max(x, m):
+    """Largest finite entry of ``x[:m]`` (NaN if none)."""
+    best = -math.inf
+    found = False
+    for i in range(m):
+        if math.isfinite(x[i]) and x[i] > best:
+            best = x[i]
+            found = True
+    return best if found else math.nan
+
+
+@kernel
+def _crossing(t, y, i0, y0, step, level):
+    """First time ``(y - y0) / step`` reaches ``level`` from sample ``i0`` on, interpolated."""
+    for k in range(i0, t.shape[0]):
+        s = (y[k] - y0) / step
+        if s >= level:
+            if k == i0:
+                return t[i0]
+            sp = (y[k - 1] - y0) / step
+            return t[k - 1] + (t[k] - t[k - 1]) * (level - sp) / (s - sp)
+    return math.nan
+
+
+@kernel
+def step_into(t, y, i0, t_step, y0, yf, band, steady_s, out):
+    """Step metrics of ``y`` from sample ``i0`` on into ``out`` (`step_metrics`).
+
+    ``out = [rise_time_s, overshoot_pct, settling_time_s, steady_state_error]``;
+    ``band`` is the settling band as a fraction of the step, ``steady_s`` the
+    steady window [s].
+    """
+    n = t.shape[0]
+    step = yf - y0
+    t10 = _crossing(t, y, i0, y0, step, 0.1)
+    t90 = _crossing(t, y, i0, y0, step, 0.9)
+    out[0] = t90 - t10 if math.isfinite(t90) else math.nan
+    s_max = -math.inf
+    for k in range(i0, n):
+        s = (y[k] - y0) / step
+        if s > s_max:
+            s_max = s
+    out[1] = 100.0 * max(0.0, s_max - 1.0)
+    tol = band * abs(step)
+    last = -1
+    for k in range(i0, n):
+        if abs(y[k] - yf) - tol > 0.0:
+            last = k
+    if last < 0:
+        out[2] = 0.0
+    elif last == n - 1:
+        out[2] = math.nan
+    else:
+        d0 = abs(y[last] - yf) - tol
+        d1 = abs(y[last + 1] - yf) - tol
+        t_in = t[last] + (t[last + 1] - t[last]) * d0 / (d0 - d1)
+        out[2] = t_in - t_step
+    j0 = _first_at_or_after(t, t[n - 1] - steady_s)
+    if j0 < i0:
+        j0 = i0
+    out[3] = yf - mean_span(y, j0, n)
+
+
+# --------------------------------------------------------------------------- validation
 
 
 def _as_signal(name: str, x: Any) -> FloatArray:
@@ -73,7 +277,7 @@ def _as_signal(name: str, x: Any) -> FloatArray:
     if not np.all(np.isfinite(arr)):
         bad = int(np.flatnonzero(~np.isfinite(arr))[0])
         raise ParameterError(f"{name} must be finite, got {arr[bad]!r} at index {bad}")
-    return arr
+    return np.ascontiguousarray(arr)  # one compiled specialisation of the kernels
 
 
 def _as_time(t: Any) -> tuple[FloatArray, float]:
@@ -103,19 +307,20 @@ def _traces(t: Any, **signals: Any) -> tuple[FloatArray, float, list[FloatArray]
 
 def _window(
     t: FloatArray, t_start: float | None, t_end: float | None, min_samples: int
-) -> NDArray[np.bool_]:
+) -> tuple[int, int]:
+    """Samples ``i0 <= k < i1`` of the closed window (`window_span`), checked."""
     lo = float(t[0]) if t_start is None else _check_real("t_start", t_start)
     hi = float(t[-1]) if t_end is None else _check_real("t_end", t_end)
     if hi < lo:
         raise ParameterError(f"t_end ({hi!r} s) must be >= t_start ({lo!r} s)")
-    mask = (t >= lo) & (t <= hi)
-    n = int(np.count_nonzero(mask))
+    i0, i1 = window_span(t, lo, hi)
+    n = i1 - i0
     if n < min_samples:
         raise ParameterError(
             f"window [t_start, t_end] = [{lo!r}, {hi!r}] s holds {n} samples of t "
             f"(record [{float(t[0])!r}, {float(t[-1])!r}] s); at least {min_samples} are needed"
         )
-    return mask
+    return i0, i1
 
 
 def _check_real(name: str, value: Any) -> float:
@@ -138,14 +343,6 @@ def _check_positive(name: str, value: Any, unit: str) -> float:
     if not v > 0.0:
         raise ParameterError(f"{name} must be > 0 {unit}, got {v!r}")
     return v
-
-
-def _rms(t: FloatArray, e: FloatArray) -> float:
-    # Trapezoidal time average of e^2: the continuous-time RMS over the span of the
-    # selected samples, independent of whether an endpoint sample is counted once or not.
-    e2 = e * e
-    integral = float(np.sum(0.5 * (e2[1:] + e2[:-1]) * np.diff(t)))
-    return math.sqrt(integral / float(t[-1] - t[0]))
 
 
 def rms_error(
@@ -182,8 +379,8 @@ def rms_error(
     whole number of periods this is exactly ``A / sqrt(2)`` on any uniform grid.
     """
     tt, _, (yy, rr) = _traces(t, y=y, ref=ref)
-    mask = _window(tt, t_start, t_end, min_samples=2)
-    return _rms(tt[mask], yy[mask] - rr[mask])
+    i0, i1 = _window(tt, t_start, t_end, min_samples=2)
+    return float(rms_span(tt, yy - rr, i0, i1))
 
 
 def rms_after(t: Any, err: Any, t_start: float, t_end: float | None = None) -> float:
@@ -206,8 +403,8 @@ def rms_after(t: Any, err: Any, t_start: float, t_end: float | None = None) -> f
         RMS of ``err`` over ``[t_start, t_end]`` [N m], as in :func:`rms_error`.
     """
     tt, _, (ee,) = _traces(t, err=err)
-    mask = _window(tt, _check_real("t_start", t_start), t_end, min_samples=2)
-    return _rms(tt[mask], ee[mask])
+    i0, i1 = _window(tt, _check_real("t_start", t_start), t_end, min_samples=2)
+    return float(rms_span(tt, ee, i0, i1))
 
 
 def rms_estimation_error(
@@ -234,27 +431,13 @@ def rms_estimation_error(
         RMS of ``estimate - measured`` [N m], as in :func:`rms_error`.
     """
     tt, _, (ee, mm) = _traces(t, estimate=estimate, measured=measured)
-    mask = _window(tt, t_start, t_end, min_samples=2)
-    return _rms(tt[mask], ee[mask] - mm[mask])
+    i0, i1 = _window(tt, t_start, t_end, min_samples=2)
+    return float(rms_span(tt, ee - mm, i0, i1))
 
 
 def _reversals(t: FloatArray, ref: FloatArray) -> FloatArray:
-    nz = np.flatnonzero(ref != 0.0)
-    if nz.size < 2:
-        return np.empty(0)
-    # Consecutive non-zero samples (possibly with exact zeros between them) of opposite sign.
-    a, b = nz[:-1], nz[1:]
-    flip = np.sign(ref[a]) != np.sign(ref[b])
-    a, b = a[flip], b[flip]
-    adjacent = b == a + 1
-    times = np.empty(a.size)
-    # Linear interpolation between a strictly positive and a strictly negative sample.
-    ra, rb = ref[a[adjacent]], ref[b[adjacent]]
-    ta, tb = t[a[adjacent]], t[b[adjacent]]
-    times[adjacent] = ta + (tb - ta) * ra / (ra - rb)
-    # The reference rests exactly at zero in between: it reaches zero at the first zero sample.
-    times[~adjacent] = t[a[~adjacent] + 1]
-    return times
+    out = np.empty(t.size)
+    return out[: reversals_into(t, ref, out)]
 
 
 def reversal_times(t: Any, ref: Any) -> FloatArray:
@@ -311,17 +494,11 @@ def max_error_after_reversal_per_reversal(
         past the end of the record (its maximum would be underestimated).
         Windows may overlap the next reversal; they are not clipped.
     """
-    tt, dt, (yy, rr) = _traces(t, y=y, ref=ref)
+    tt, _, (yy, rr) = _traces(t, y=y, ref=ref)
     w = _check_positive("window_s", window_s, "s")
-    err = np.abs(yy - rr)
     revs = _reversals(tt, rr)
-    out = np.full(revs.size, np.nan)
-    for i, t_r in enumerate(revs):
-        if t_r + w > tt[-1] + _EDGE_SLACK * dt:
-            continue
-        mask = (tt >= t_r) & (tt <= t_r + w)
-        if np.any(mask):
-            out[i] = float(np.max(err[mask]))
+    out = np.empty(revs.size)
+    peaks_in_windows(tt, yy - rr, revs, revs.size, 0.0, w, out)
     return out
 
 
@@ -334,8 +511,7 @@ def max_error_after_reversal(t: Any, y: Any, ref: Any, window_s: float = 0.05) -
     close to the end of the record).
     """
     per = max_error_after_reversal_per_reversal(t, y, ref, window_s)
-    ok = per[np.isfinite(per)]
-    return float(np.max(ok)) if ok.size else math.nan
+    return float(finite_max(per, per.size))
 
 
 def stuck_time_per_reversal(
@@ -375,20 +551,12 @@ def stuck_time_per_reversal(
     stands for ``[t_k, t_k + dt)``, so the result is a multiple of ``dt`` and is
     accurate to about one sample.
     """
-    tt, dt, (yy, rr) = _traces(t, y=y, ref=ref)
+    tt, _, (yy, rr) = _traces(t, y=y, ref=ref)
     b = _check_positive("band_Nm", band_Nm, "N m")
     w = _check_positive("window_s", window_s, "s")
-    stuck = (np.abs(yy) <= b) & (np.abs(rr) > b)
     revs = _reversals(tt, rr)
-    out = np.full(revs.size, np.nan)
-    for i, t_r in enumerate(revs):
-        end = t_r + w
-        if i + 1 < revs.size and revs[i + 1] < end:
-            end = revs[i + 1]
-        elif end > tt[-1] + _EDGE_SLACK * dt:
-            continue
-        mask = (tt >= t_r) & (tt < end)
-        out[i] = dt * float(np.count_nonzero(stuck & mask))
+    out = np.empty(revs.size)
+    stuck_in_windows(tt, yy, rr, revs, revs.size, b, w, out)
     return out
 
 
@@ -399,8 +567,7 @@ def stuck_time(t: Any, y: Any, ref: Any, band_Nm: float, window_s: float) -> flo
     the definition). NaN if no reversal has a complete window in the record.
     """
     per = stuck_time_per_reversal(t, y, ref, band_Nm, window_s)
-    ok = per[np.isfinite(per)]
-    return float(np.mean(ok)) if ok.size else math.nan
+    return float(finite_mean(per, per.size))
 
 
 def peak_abs(t: Any, x: Any, t_start: float | None = None, t_end: float | None = None) -> float:
@@ -426,8 +593,8 @@ def peak_abs(t: Any, x: Any, t_start: float | None = None, t_end: float | None =
         Invalid traces, or a window holding no sample.
     """
     tt, _, (xx,) = _traces(t, x=x)
-    mask = _window(tt, t_start, t_end, min_samples=1)
-    return float(np.max(np.abs(xx[mask])))
+    i0, i1 = _window(tt, t_start, t_end, min_samples=1)
+    return float(peak_span(xx, i0, i1))
 
 
 def peak_abs_around_reversals(t: Any, x: Any, ref: Any, half_window_s: float) -> FloatArray:
@@ -453,30 +620,12 @@ def peak_abs_around_reversals(t: Any, x: Any, ref: Any, half_window_s: float) ->
         ``np.nanmax`` for the peak over all reversals (e.g. the compensation spike
         of Fig. 14).
     """
-    tt, dt, (xx, rr) = _traces(t, x=x, ref=ref)
+    tt, _, (xx, rr) = _traces(t, x=x, ref=ref)
     h = _check_positive("half_window_s", half_window_s, "s")
-    ax = np.abs(xx)
     revs = _reversals(tt, rr)
-    out = np.full(revs.size, np.nan)
-    slack = _EDGE_SLACK * dt
-    for i, t_r in enumerate(revs):
-        if t_r - h < tt[0] - slack or t_r + h > tt[-1] + slack:
-            continue
-        mask = (tt >= t_r - h) & (tt <= t_r + h)
-        if np.any(mask):
-            out[i] = float(np.max(ax[mask]))
+    out = np.empty(revs.size)
+    peaks_in_windows(tt, xx, revs, revs.size, h, h, out)
     return out
-
-
-def _first_crossing(t: FloatArray, s: FloatArray, level: float) -> float:
-    """First time the increasing-direction crossing of ``level`` by ``s``, interpolated."""
-    above = np.flatnonzero(s >= level)
-    if above.size == 0:
-        return math.nan
-    k = int(above[0])
-    if k == 0:
-        return float(t[0])
-    return float(t[k - 1] + (t[k] - t[k - 1]) * (level - s[k - 1]) / (s[k] - s[k - 1]))
 
 
 def step_metrics(
@@ -553,38 +702,46 @@ def step_metrics(
         )
     band = _check_positive("settling_band", settling_band, "(fraction of the step)")
 
-    ta, ya = tt[after], yy[after]
-    s = (ya - y0) / step
-    t10 = _first_crossing(ta, s, 0.1)
-    t90 = _first_crossing(ta, s, 0.9)
-    rise = t90 - t10 if math.isfinite(t90) else math.nan
-
-    overshoot = 100.0 * max(0.0, float(np.max(s)) - 1.0)
-
-    dev = np.abs(ya - yf) - band * abs(step)
-    outside = np.flatnonzero(dev > 0.0)
-    if outside.size == 0:
-        settling = 0.0
-    elif outside[-1] == ya.size - 1:
-        settling = math.nan
-    else:
-        k = int(outside[-1])
-        # dev changes sign between k (outside) and k + 1 (inside): interpolate the entry.
-        t_in = ta[k] + (ta[k + 1] - ta[k]) * dev[k] / (dev[k] - dev[k + 1])
-        settling = float(t_in - ts)
-
-    span = float(ta[-1] - ta[0])
+    i0 = int(np.flatnonzero(after)[0])
+    span = float(tt[-1] - tt[i0])
     w = (
         0.1 * span
         if steady_window_s is None
         else _check_positive("steady_window_s", steady_window_s, "s")
     )
-    ss_mask = ta >= ta[-1] - w
-    y_ss = float(np.mean(ya[ss_mask]))
-
+    out = np.empty(4)
+    step_into(tt, yy, i0, ts, y0, yf, band, w, out)
+    rise, overshoot, settling, steady_error = (float(v) for v in out)
     return {
-        "rise_time_s": float(rise),
+        "rise_time_s": rise,
         "overshoot_pct": overshoot,
         "settling_time_s": settling,
-        "steady_state_error": yf - y_ss,
+        "steady_state_error": steady_error,
     }
+
+
+def mean_over(t: Any, x: Any, t_start: float | None = None, t_end: float | None = None) -> float:
+    """Mean of the samples of a signal in a window, e.g. its final value [N m].
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    x : array_like, shape (n,)
+        Signal (any unit; the result has the same unit).
+    t_start, t_end : float, optional
+        Closed window [s]; default the whole record.
+
+    Returns
+    -------
+    float
+        The arithmetic mean of the samples in the window (not time-weighted).
+
+    Raises
+    ------
+    ParameterError
+        Invalid traces, or a window holding no sample.
+    """
+    tt, _, (xx,) = _traces(t, x=x)
+    i0, i1 = _window(tt, t_start, t_end, min_samples=1)
+    return float(mean_span(xx, i0, i1))

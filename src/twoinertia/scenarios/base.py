@@ -465,12 +465,12 @@ def disturbance_metrics(tr: Trace, t_dist: float) -> dict[str, float]:
     """
     t, ref = tr.t, tr.extra["T_ref"]
     T_L = tr.T_s - tr.d_L
-    last = t >= t[-1] - FINAL_WINDOW_S
+    t_final = float(t[-1]) - FINAL_WINDOW_S
     return {
         "rms_joint_torque_error_Nm": tm.rms_after(t, tr.T_s - ref, t_dist),
         "rms_load_torque_error_Nm": tm.rms_after(t, T_L - ref, t_dist),
-        "final_joint_torque_Nm": float(np.mean(tr.T_s[last])),
-        "final_load_torque_Nm": float(np.mean(T_L[last])),
+        "final_joint_torque_Nm": tm.mean_over(t, tr.T_s, t_final),
+        "final_load_torque_Nm": tm.mean_over(t, T_L, t_final),
         "peak_motor_torque_Nm": tm.peak_abs(t, tr.T_M),
     }
 
