@@ -339,3 +339,69 @@ def test_bad_inputs_raise_naming_the_argument(call, name: str) -> None:
     y = np.sin(2 * np.pi * 3 * t)
     with pytest.raises(ParameterError, match=name):
         call(t, y)
+
+
+# --- the compiled kernels against an independent numpy implementation ------------------
+# The numpy code below is the vectorised formulation the kernels replaced (masks over the
+# whole record, pairwise sums); the kernels must agree with it on random records with
+# exact zeros, plateaus at zero and reversals near the ends.
+
+KERNEL_RTOL = 1e-12  # sequential vs pairwise summation of a few thousand terms
+
+
+def _np_reversals(t: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    nz = np.flatnonzero(ref != 0.0)
+    a, b = nz[:-1], nz[1:]
+    flip = np.sign(ref[a]) != np.sign(ref[b])
+    a, b = a[flip], b[flip]
+    adj = b == a + 1
+    out = np.empty(a.size)
+    ra, rb, ta, tb = ref[a[adj]], ref[b[adj]], t[a[adj]], t[b[adj]]
+    out[adj] = ta + (tb - ta) * ra / (ra - rb)
+    out[~adj] = t[a[~adj] + 1]
+    return out
+
+
+def _random_record(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(200, 3000))
+    t = np.arange(n) * 1e-3
+    ref = np.sin(2 * np.pi * rng.uniform(1.0, 20.0) * t + rng.uniform(0, 2 * np.pi))
+    ref[rng.random(n) < 0.05] = 0.0  # exact zeros between samples of opposite sign
+    y = ref + 0.1 * rng.standard_normal(n)
+    return t, y, ref
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_kernels_match_numpy_formulation(seed: int) -> None:
+    t, y, ref = _random_record(seed)
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    revs = metrics.reversal_times(t, ref)
+    np.testing.assert_array_equal(revs, _np_reversals(t, ref))
+    assert revs.size > 2
+    w, b = 0.02, 0.05
+    slack = 1e-9 * dt
+    err = np.abs(y - ref)
+    peaks = [
+        np.max(err[(t >= r) & (t <= r + w)]) if r + w <= t[-1] + slack else np.nan for r in revs
+    ]
+    np.testing.assert_array_equal(
+        metrics.max_error_after_reversal_per_reversal(t, y, ref, w), peaks
+    )
+    stuck_mask = (np.abs(y) <= b) & (np.abs(ref) > b)
+    stuck = []
+    for i, r in enumerate(revs):
+        end = min(r + w, revs[i + 1]) if i + 1 < revs.size else r + w
+        ok = i + 1 < revs.size and revs[i + 1] < r + w or end <= t[-1] + slack
+        stuck.append(dt * np.count_nonzero(stuck_mask & (t >= r) & (t < end)) if ok else np.nan)
+    np.testing.assert_array_equal(metrics.stuck_time_per_reversal(t, y, ref, b, w), stuck)
+    np.testing.assert_allclose(
+        metrics.stuck_time(t, y, ref, b, w), np.nanmean(stuck), rtol=KERNEL_RTOL
+    )
+    e2 = (y - ref) ** 2
+    rms = math.sqrt(np.sum(0.5 * (e2[1:] + e2[:-1]) * np.diff(t)) / (t[-1] - t[0]))
+    np.testing.assert_allclose(metrics.rms_error(t, y, ref), rms, rtol=KERNEL_RTOL)
+    sel = t >= t[-1] - 0.1
+    np.testing.assert_allclose(
+        metrics.mean_over(t, y, t[-1] - 0.1), np.mean(y[sel]), rtol=KERNEL_RTOL
+    )
