@@ -553,26 +553,16 @@ def run_batch(
     n_log = N if keep_traces else 1
     logs = np.empty((n_log, N_LOG, n))
     extras = np.empty((n_log, len(EXTRA), n))
-    scratch = {
-        "xs": np.empty_like(initial_state(runs[0].plant)),
-        "ss": np.empty_like(ss0),
-        "y": np.empty(4),
-        "s": np.empty_like(s0),
-        "ref": np.empty((1, n)),
-        "T_Lm": np.zeros(n),
-        "d_L": np.empty(n),
-        "T_add": np.empty(n),
-        "servo_state": np.empty_like(servo_s0),
-        "e": np.empty(n),
-        "revs": np.empty(n),
-        "per": np.empty(n),
-        "tmp": np.empty(4),
-    }
+    # Scratch of one run, reused by every run of every block.
+    xs = np.empty_like(initial_state(runs[0].plant))
+    ss, y, s, servo_state = np.empty_like(ss0), np.empty(4), np.empty_like(s0), servo_s0.copy()
+    ref, T_Lm, d_L, T_add = np.empty((1, n)), np.zeros(n), np.empty(n), np.empty(n)
+    e, revs, per, tmp = np.empty(n), np.empty(n), np.empty(n), np.empty(4)
     for b0 in range(0, N, block):
         part = runs[b0 : b0 + block]
         B = len(part)
         tabs = np.empty((B, *plant_table(part[0].plant, dt).shape))
-        x0s = np.empty((B, scratch["xs"].size))
+        x0s = np.empty((B, xs.size))
         scs = np.empty((B, ideal_sc.size))
         coefs = np.empty((B, part[0].design.coef.size))
         delays = np.empty(B, dtype=np.bool_)
@@ -629,7 +619,19 @@ def run_batch(
             keep_traces,
             logs[sl] if keep_traces else logs,
             extras[sl] if keep_traces else extras,
-            *scratch.values(),
+            xs,
+            ss,
+            y,
+            s,
+            ref,
+            T_Lm,
+            d_L,
+            T_add,
+            servo_state,
+            e,
+            revs,
+            per,
+            tmp,
             status[sl],
             step[sl],
             events[sl],

@@ -37,9 +37,10 @@ EXPECTED = {
     "identify": ("frf", "backlash"),
     "experiment": ("frf", "backlash"),
     "export": ("c", "fmu"),
+    "sweep": (),
 }
 SUBPROCESS_TIMEOUT_S = 120
-_CLI_MODULES = ("analyze", "cases", "design", "export", "ident")
+_CLI_MODULES = ("analyze", "cases", "design", "export", "ident", "sweep")
 
 
 def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
@@ -123,7 +124,7 @@ def test_every_help_ends_with_a_working_example(
 
 def test_every_command_that_prints_results_has_json() -> None:
     leaves = [(p, q) for p, q in _leaves() if not _subcommands(q)]
-    assert len(leaves) == 11
+    assert len(leaves) == 12
     for path, q in leaves:
         assert "--json" in q._option_string_actions, path
 

@@ -11,6 +11,7 @@ module             commands
 `cases`            ``list``, ``run``, ``reproduce``: the paper's figures
 `ident`            ``identify {frf,backlash}``, ``experiment {frf,backlash}``
 `export`           ``export {c,fmu} plant``: C99 source, FMI 2.0 FMU
+`sweep`            ``sweep``: parameter sweeps on Dask, Parquet results, maps
 =================  =======================================================
 
 Each command imports the numerical modules (numpy, scipy, python-control,
@@ -33,7 +34,7 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
-from twoinertia.cli import analyze, cases, design, export, ident
+from twoinertia.cli import analyze, cases, design, export, ident, sweep
 from twoinertia.errors import TwoInertiaError
 
 __all__ = ["build_parser", "main"]
@@ -60,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in (analyze, design, cases, ident, export):
+    for module in (analyze, design, cases, ident, export, sweep):
         module.register(sub)
     return parser
 
