@@ -1,10 +1,4 @@
-"""Shared sweep specs and one real LocalCluster (two worker processes on 127.0.0.1).
-
-`SMALL` is a lean sine sweep (short runs, a few hundred of them, several chunks)
-whose runs are also paper cases: ``fig09_sine_invdz`` with ``eps_mrad``,
-``amplitude_Nm``, ``freq_Hz`` and ``duration_s`` set (the reference of
-`tests/sweep/test_runner.py`).
-"""
+"""Fixtures of the sweep tests: the small spec (`sweep.reference`) and one real LocalCluster."""
 
 from __future__ import annotations
 
@@ -14,23 +8,8 @@ from typing import Any
 
 import pytest
 
+from sweep.reference import SMALL_DOC
 from twoinertia.sweep import spec_from_mapping
-
-EPS_MRAD = (0.0, 3.0, 6.0, 9.0)
-AMPLITUDES_NM = (0.5, 1.0, 1.5)
-SMALL_DOC: dict[str, Any] = {
-    "name": "small",
-    "scenario": "sine",
-    "sampling": "grid",
-    "chunk_size": 15,
-    "settings": {"duration_s": "0.25 s", "freq_Hz": 8},
-    "parameters": {
-        "eps": {"values": [f"{e} mrad" for e in EPS_MRAD]},
-        "amplitude_Nm": {"values": list(AMPLITUDES_NM)},
-        "f_pd_Hz": {"range": [20, 100], "points": 10},
-    },
-}
-"""120 runs of 0.25 s in 8 chunks."""
 
 
 @pytest.fixture
@@ -45,6 +24,7 @@ def small_spec():
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[Any]:
+    """Two worker processes, one thread each, on 127.0.0.1."""
     from distributed import Client, LocalCluster
 
     with (

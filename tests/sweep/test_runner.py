@@ -2,7 +2,7 @@
 
 References: the case runner of `twoinertia.scenarios` (``fig09_sine_invdz``
 with the run's settings: the single-run engine and `base.sine_metrics`), the
-chunk function run in this process without Dask, and
+chunk function run in this process without Dask (`sweep.reference`), and
 `twoinertia.design.evaluate_design` called directly.
 """
 
@@ -15,32 +15,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from sweep.reference import EPS_MRAD, N_SMALL, assert_same, in_process
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams
 from twoinertia.scenarios import get_case
-from twoinertia.sweep import SweepStore, plan, run_sweep, spec_from_mapping
-from twoinertia.sweep.runner import compute_chunk
+from twoinertia.sweep import SweepStore, run_sweep, spec_from_mapping
 from twoinertia.sweep.sampling import spread
-from twoinertia.sweep.scenarios import ChunkTask, make_context
 
 pytestmark = pytest.mark.slow
-
-
-def _in_process(spec, max_runs=None) -> pd.DataFrame:
-    """Every chunk computed here, without Dask."""
-    p = plan(spec, max_runs)
-    ctx = make_context(spec.scenario, spec.settings)
-    parts = [pd.DataFrame(compute_chunk(ChunkTask(i, ctx, *p.chunk(i)))) for i in range(p.n_chunks)]
-    return pd.concat(parts, ignore_index=True)
-
-
-def _same(a: pd.DataFrame, b: pd.DataFrame) -> None:
-    pd.testing.assert_frame_equal(
-        a.sort_values("run", ignore_index=True),
-        b.sort_values("run", ignore_index=True),
-        check_exact=True,
-        check_dtype=False,  # object vs Arrow-backed strings
-    )
 
 
 def test_sweep_equals_the_paper_cases_and_the_in_process_chunks(
@@ -48,13 +30,13 @@ def test_sweep_equals_the_paper_cases_and_the_in_process_chunks(
 ) -> None:
     res = run_sweep(small_spec, tmp_path / "out", client=client, progress=False)
     df = pd.read_parquet(tmp_path / "out")
-    assert sorted(df["run"]) == list(range(120)) and res.n_chunks == 8
-    assert res.status == {"ok": 120} and (tmp_path / "out" / "_summary.html").exists()
-    _same(df, _in_process(small_spec))
+    assert sorted(df["run"]) == list(range(N_SMALL)) and res.n_chunks == 8
+    assert res.status == {"ok": N_SMALL} and (tmp_path / "out" / "_summary.html").exists()
+    assert_same(df, in_process(small_spec))
     case = get_case("fig09_sine_invdz")
     for run in (0, 47, 119):
         row = df[df["run"] == run].iloc[0]
-        eps_mrad = (0.0, 3.0, 6.0, 9.0)[run // 30]
+        eps_mrad = EPS_MRAD[run // 30]
         assert row["eps"] == eps_mrad * 1e-3
         ref = case.run(
             PlantParams(),
@@ -86,10 +68,10 @@ def test_resume_after_an_interruption_equals_an_uninterrupted_sweep(
     whole = tmp_path / "whole"
     run_sweep(small_spec, whole, client=client, progress=False, summary=False)
     a, b = pd.read_parquet(cut), pd.read_parquet(whole)
-    assert a["run"].is_unique and len(a) == 120
-    _same(a, b)
+    assert a["run"].is_unique and len(a) == N_SMALL
+    assert_same(a, b)
     for i in range(8):  # chunk by chunk, the same content
-        _same(
+        assert_same(
             pd.read_parquet(store.chunk_path(i)), pd.read_parquet(SweepStore(whole).chunk_path(i))
         )
     other = spec_from_mapping({**small_doc, "chunk_size": 10})
@@ -100,8 +82,8 @@ def test_resume_after_an_interruption_equals_an_uninterrupted_sweep(
 def test_max_runs_runs_an_evenly_spread_subset(small_spec, client, tmp_path: Path) -> None:
     res = run_sweep(small_spec, tmp_path / "o", client=client, progress=False, max_runs=25)
     df = pd.read_parquet(tmp_path / "o")
-    assert res.n_runs == 25 and sorted(df["run"]) == list(spread(120, 25))
-    _same(df, _in_process(small_spec, max_runs=25))
+    assert res.n_runs == 25 and sorted(df["run"]) == list(spread(N_SMALL, 25))
+    assert_same(df, in_process(small_spec, max_runs=25))
 
 
 def test_loop_scenario_matches_evaluate_design(client, tmp_path: Path) -> None:

@@ -215,7 +215,7 @@ def _connect(scheduler: str | None, workers: int | None) -> Iterator[Any]:
 
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
         except (OSError, TimeoutError) as exc:
             raise ParameterError(
                 f"--scheduler {scheduler}: no dask scheduler answered within "
@@ -237,7 +237,7 @@ def _connect(scheduler: str | None, workers: int | None) -> Iterator[Any]:
         silence_logs=logging.ERROR,
     )
     try:
-        client = Client(cluster)
+        client = Client(cluster, set_as_default=False)
         try:
             yield client
         finally:
@@ -371,6 +371,7 @@ def _run_chunks(
     bar: _Progress,
     on_chunk: Callable[[int, int], None] | None,
 ) -> None:
+    import pyarrow.parquet  # noqa: F401  (imported before the first result arrives)
     from distributed import as_completed
 
     futures = {}
@@ -381,7 +382,8 @@ def _run_chunks(
         futures[client.submit(compute_chunk, task, key=key, pure=False, retries=3)] = i
     written: set[int] = set()
     try:
-        for fut in as_completed(futures):
+        # On this client's loop: another client in the process may be the default one.
+        for fut in as_completed(futures, loop=client.loop):
             i = futures[fut]
             columns = fut.result()
             if i not in written:  # a chunk is written once, even if its task ran twice
