@@ -67,8 +67,7 @@ def run_sweep(args: argparse.Namespace) -> int:
         max_runs=args.max_runs,
     )
     nums = headlines(spec, _read(res.out))
-    run_now = res.n_runs - _runs_before(res)
-    rate = run_now / res.seconds if res.seconds > 0 else None
+    rate = res.ran / res.seconds if res.seconds > 0 else None
     if args.json:
         print_json(
             {
@@ -77,6 +76,7 @@ def run_sweep(args: argparse.Namespace) -> int:
                 "runs": res.n_runs,
                 "chunks": res.n_chunks,
                 "resumed_chunks": res.resumed_chunks,
+                "ran": res.ran,
                 "seconds": res.seconds,
                 "runs_per_s": rate,
                 "status": res.status,
@@ -104,11 +104,14 @@ def run_sweep(args: argparse.Namespace) -> int:
     if "ms_region" in nums:
         r = nums["ms_region"]
         print(
-            f"  Ms <= {r['max_Ms']:g} on {r['fraction_inside']:.3g} of the grid, "
-            f"{r['unstable']} unstable points"
+            f"  Ms <= {r['max_Ms']:g} on {r['fraction_Ms_inside']:.3g} of the grid, all criteria "
+            f"on {r['fraction_meeting_criteria']:.3g}, {r['unstable']} unstable points"
         )
-        if "fastest_settling_inside" in r:
-            print(f"  fastest settling inside: {r['fastest_settling_inside']}")
+        if "fastest_settling_meeting_criteria" in r:
+            best = ", ".join(
+                f"{k} {v:.4g}" for k, v in r["fastest_settling_meeting_criteria"].items()
+            )
+            print(f"  fastest settling meeting the criteria: {best}")
     print(f"  results     {res.out} (pandas.read_parquet)")
     if res.summary is not None:
         print(f"  summary     {res.summary}")
@@ -119,14 +122,6 @@ def _read(out: Any) -> Any:
     from twoinertia.sweep import SweepStore
 
     return SweepStore(out).read()
-
-
-def _runs_before(res: Any) -> int:
-    from twoinertia.sweep import SweepStore
-
-    store = SweepStore(res.out)
-    manifest = store.read_manifest() or {}
-    return min(res.resumed_chunks * int(manifest.get("chunk_size", 0)), res.n_runs)
 
 
 def register(subparsers: Any) -> None:

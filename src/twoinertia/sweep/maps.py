@@ -42,8 +42,13 @@ __all__ = ["BUILTIN", "builtin_path", "headlines", "list_builtin", "write_summar
 
 BUILTIN = ("ksig_vs_eps", "mismatch", "design_grid")
 """The shipped specs, by name."""
-MAX_MS = 2.0  # `twoinertia.design.DesignCriteria().max_Ms`, checked in the tests
 _MS = ("Ms_velocity", "Ms_jtc", "Ms_ltc")
+
+
+def _criteria() -> Any:
+    from twoinertia.design import DesignCriteria
+
+    return DesignCriteria()
 
 
 def builtin_path(name: str) -> Path:
@@ -127,24 +132,39 @@ def _ksig_rule(spec: SweepSpec, df: Any) -> dict[str, Any]:
     return {"a": a, "per_eps": rows}
 
 
+def _meets(data: Any) -> Any:
+    """``Ms_max`` (the largest sensitivity peak) and whether each run meets the design criteria."""
+    c = _criteria()
+    data = data.copy()
+    data["Ms_max"] = data[list(_MS)].max(axis=1)
+    data["meets_criteria"] = (
+        (data["Ms_max"] <= c.max_Ms)
+        & (data["overshoot_pct"] <= c.max_overshoot_pct)
+        & (data["overshoot_ideal_pct"] <= c.max_overshoot_pct)
+    )
+    return data
+
+
 def _ms_region(spec: SweepSpec, df: Any) -> dict[str, Any]:
-    """The grid points where every loop has Ms <= 2, and the step there."""
-    ok = _ok(df).copy()
-    ok["Ms_max"] = ok[list(_MS)].max(axis=1)
-    inside = ok[ok["Ms_max"] <= MAX_MS]
+    """Where every loop has Ms <= max_Ms, where all criteria hold, and the fastest step there."""
+    c = _criteria()
+    ok = _meets(_ok(df))
+    inside = ok[ok["Ms_max"] <= c.max_Ms]
+    meets = ok[ok["meets_criteria"]]
     x, y = spec.map.get("x"), spec.map.get("y")
     out: dict[str, Any] = {
-        "max_Ms": MAX_MS,
-        "fraction_inside": len(inside) / max(len(df), 1),
+        "max_Ms": c.max_Ms,
+        "max_overshoot_pct": c.max_overshoot_pct,
+        "fraction_Ms_inside": len(inside) / max(len(df), 1),
+        "fraction_meeting_criteria": len(meets) / max(len(df), 1),
         "unstable": int((df["status"] == "unstable").sum()),
     }
     if len(inside) and x and y:
-        fastest = inside.groupby(y)[x].max()
-        out["fastest_x_inside_per_y"] = {float(k): float(v) for k, v in fastest.items()}
-        best = inside.loc[inside["settling_time_s"].idxmin()]
-        out["fastest_settling_inside"] = {
-            k: float(best[k]) for k in (x, y, "settling_time_s", "overshoot_pct", "Ms_max")
-        }
+        out["largest_x_with_Ms_inside"] = float(inside[x].max())
+    if len(meets) and x and y:
+        best = meets.loc[meets["settling_time_s"].idxmin()]
+        keys = (x, y, "settling_time_s", "overshoot_pct", "overshoot_ideal_pct", "Ms_max")
+        out["fastest_settling_meeting_criteria"] = {k: float(best[k]) for k in keys}
     return out
 
 
@@ -202,9 +222,7 @@ def _grid_figures(spec: SweepSpec, df: Any, x: str, y: str) -> list[tuple[str, s
     from twoinertia.plots.style import Margins, subplots
 
     axes = {a.name: a for a in spec.axes}
-    data = df.copy()
-    if "overlay" in spec.map and spec.map["overlay"] == "ms_region":
-        data["Ms_max"] = data[list(_MS)].max(axis=1)
+    data = _meets(df) if spec.map.get("overlay") == "ms_region" else df.copy()
     metrics = list(spec.metrics) + (["Ms_max"] if "Ms_max" in data else [])
     data.loc[data["status"] != "ok", metrics] = np.nan
     xs = np.sort(data[x].unique())
@@ -224,6 +242,7 @@ def _grid_figures(spec: SweepSpec, df: Any, x: str, y: str) -> list[tuple[str, s
         for name, setter in ((x, a.set_xscale), (y, a.set_yscale)):
             if axes[name].scale == "log":
                 setter("log")
+        _ticks(a, axes, x, y)
         a.set_xlabel(_label(x))
         a.set_ylabel(_label(y))
         a.set_title(f"{spec.name}: {m}", fontsize=9)
@@ -248,12 +267,27 @@ def _overlay(spec: SweepSpec, ax: Any, data: Any, x: str, y: str, xs: Any, ys: A
             ax.plot(best[x], best[y], "wo", ms=3.5, mec="k", mew=0.5, label="least RMS error")
         ax.legend(loc="upper left", fontsize=7)
     elif overlay == "ms_region":
-        Zms = data.groupby([y, x])["Ms_max"].mean().unstack().reindex(index=ys, columns=xs)
-        Z = Zms.to_numpy()
-        if np.isfinite(Z).any() and np.nanmin(Z) <= MAX_MS <= np.nanmax(Z):
-            ax.contour(xs, ys, Z, levels=[MAX_MS], colors="r", linewidths=1.6)
-            ax.contourf(xs, ys, Z, levels=[0.0, MAX_MS], colors="none", hatches=["//"])
-        ax.set_title(f"{m} (red: Ms = {MAX_MS:g}, hatched: every loop Ms <= {MAX_MS:g})")
+        c = _criteria()
+
+        def grid(col: str) -> np.ndarray:
+            g = data.groupby([y, x])[col].mean().unstack().reindex(index=ys, columns=xs)
+            return np.asarray(g.to_numpy(dtype=float))
+
+        ms, meets = grid("Ms_max"), grid("meets_criteria")
+        if np.isfinite(ms).any() and np.nanmin(ms) <= c.max_Ms <= np.nanmax(ms):
+            ax.contour(xs, ys, ms, levels=[c.max_Ms], colors="r", linewidths=1.6)
+        if np.nansum(meets) > 0:
+            ax.contourf(xs, ys, meets, levels=[0.5, 1.5], colors="none", hatches=["//"])
+        from twoinertia.sweep.scenarios import SCENARIOS
+
+        scen = SCENARIOS[spec.scenario]
+        ax.plot(scen.default(x), scen.default(y), "r*", ms=11, mec="w", label="default design")
+        ax.legend(loc="upper left", fontsize=7)
+        ax.set_title(
+            f"{m}: red Ms = {c.max_Ms:g}; hatched: all criteria met "
+            f"(Ms <= {c.max_Ms:g}, overshoot <= {c.max_overshoot_pct:g} %)",
+            fontsize=8,
+        )
 
 
 def _scatter_figures(spec: SweepSpec, df: Any, x: str, y: str) -> list[tuple[str, str]]:
@@ -269,6 +303,11 @@ def _scatter_figures(spec: SweepSpec, df: Any, x: str, y: str) -> list[tuple[str
             ax[0, 0].scatter(bad[x], bad[y], marker="x", c="r", s=14, label="not ok")
             ax[0, 0].legend(fontsize=7)
         fig.colorbar(sc, ax=ax[0, 0], label=m)
+        axes = {a.name: a for a in spec.axes}
+        for name, setter in ((x, ax[0, 0].set_xscale), (y, ax[0, 0].set_yscale)):
+            if axes[name].scale == "log":
+                setter("log")
+        _ticks(ax[0, 0], axes, x, y)
         ax[0, 0].set_xlabel(_label(x))
         ax[0, 0].set_ylabel(_label(y))
         values = ok[m].to_numpy(dtype=float)
@@ -279,6 +318,19 @@ def _scatter_figures(spec: SweepSpec, df: Any, x: str, y: str) -> list[tuple[str
         ax[0, 0].set_title(f"{spec.name}: {m}", fontsize=9)
         out.append((m, _png(fig)))
     return out
+
+
+def _ticks(ax: Any, axes: dict[str, Any], x: str, y: str) -> None:
+    """Log axes at 1-2-5 with plain labels; scientific labels on linear axes (SI values)."""
+    from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
+    for name, which, axis in ((x, "x", ax.xaxis), (y, "y", ax.yaxis)):
+        if axes[name].scale == "log":
+            axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(ScalarFormatter())
+            axis.set_minor_formatter(NullFormatter())
+        else:
+            ax.ticklabel_format(axis=which, style="sci", scilimits=(-2, 3))
 
 
 def _label(name: str) -> str:
@@ -347,7 +399,9 @@ def write_summary(store: SweepStore, spec: SweepSpec, df: Any) -> Path:
     y = spec.map.get("y", names[1] if len(names) > 1 else None)
     figures: list[tuple[str, str]] = []
     if y is not None and x != y and all(df[n].dtype.kind == "f" for n in (x, y)):
-        draw = _grid_figures if spec.sampling == "grid" else _scatter_figures
+        # A grid thinned by --max-runs leaves holes: scatter it.
+        full = df[x].nunique() * df[y].nunique() == len(df.drop_duplicates([x, y]))
+        draw = _grid_figures if spec.sampling == "grid" and full else _scatter_figures
         figures = draw(spec, df, x, y)
     parts = [
         f"<h1>Sweep {html.escape(spec.name)}</h1>",
@@ -371,10 +425,13 @@ def write_summary(store: SweepStore, spec: SweepSpec, df: Any) -> Path:
         r = nums["ms_region"]
         parts += [
             f"<h2>Region with every loop at Ms &le; {r['max_Ms']:g}</h2>",
-            f"<p>{r['fraction_inside']:.3g} of the grid; {r['unstable']} unstable points.</p>",
+            f"<p>{r['fraction_Ms_inside']:.3g} of the grid has Ms &le; {r['max_Ms']:g}; "
+            f"{r['fraction_meeting_criteria']:.3g} also keeps the step overshoot (bench and "
+            f"ideal) &le; {r['max_overshoot_pct']:g} %; {r['unstable']} unstable points. "
+            "Fastest settling among those meeting every criterion:</p>",
         ]
-        if "fastest_settling_inside" in r:
-            parts.append(_table([r["fastest_settling_inside"]]))
+        if "fastest_settling_meeting_criteria" in r:
+            parts.append(_table([r["fastest_settling_meeting_criteria"]]))
     for m, png in figures:
         parts.append(f'<figure><img alt="{html.escape(m)}" src="data:image/png;base64,{png}">')
         parts.append(f"<figcaption>{html.escape(m)}; blank: runs not ok</figcaption></figure>")

@@ -115,6 +115,8 @@ class SweepResult:
         Chunks in the sweep.
     resumed_chunks : int
         Chunks already finished before this call (``--resume``).
+    ran : int
+        Runs computed by this call.
     seconds : float
         Wall time of the chunks run by this call, after the workers' warm-up [s].
     status : dict of str to int
@@ -127,6 +129,7 @@ class SweepResult:
     n_runs: int
     n_chunks: int
     resumed_chunks: int
+    ran: int
     seconds: float
     status: dict[str, int]
     summary: Path | None
@@ -345,6 +348,7 @@ def run_sweep(
         todo = [i for i in range(p.n_chunks) if i not in done]
         bar = _Progress(spec.name, p.n_chunks, p.runs.size, len(done), progress)
         seconds = 0.0
+        ran = sum(p.chunk(i)[0].size for i in todo)
         if todo:
             first = ChunkTask(todo[0], ctx, *p.chunk(todo[0]))
             client.register_plugin(WarmUp(first))  # returns when every worker is warm
@@ -358,7 +362,9 @@ def run_sweep(
         from twoinertia.sweep.maps import write_summary
 
         page = write_summary(store, spec, df)
-    return SweepResult(store.out, int(p.runs.size), p.n_chunks, len(done), seconds, counts, page)
+    return SweepResult(
+        store.out, int(p.runs.size), p.n_chunks, len(done), ran, seconds, counts, page
+    )
 
 
 def _run_chunks(

@@ -35,9 +35,10 @@ the corresponding case's metric bit for bit), plus for ``loop``: ``Ms_velocity``
 ``overshoot_ideal_pct``, ``peak_motor_torque_Nm`` (of the bench loop's step).
 
 Status per run: those of `twoinertia.batch.STATUS`; ``unstable`` (``loop``:
-the linearised JTC or LTC loop has a pole on or outside the unit circle; its
-metrics are NaN); ``invalid`` (the run's parameters are rejected, e.g. a
-cutoff above the Nyquist frequency).
+a linearised loop it analyses -- the bench's JTC or LTC loop, or the ideal
+JTC loop of the step -- has a pole on or outside the unit circle; its metrics
+are NaN); ``invalid`` (the run's parameters are rejected, e.g. a cutoff
+above the Nyquist frequency).
 """
 
 from __future__ import annotations
@@ -236,7 +237,9 @@ class SweepScenario:
                     f"{where}: unknown setting {key!r} for scenario {self.name!r}; "
                     f"known: {', '.join(allowed)}"
                 )
-            out[key] = KNOBS[key].parse(f"{where} {key}", value, lambda key=key: self.default(key))
+            out[key] = KNOBS[key].parse(
+                f"{where} {key}", value, functools.partial(self.default, key)
+            )
         return out
 
 
@@ -439,7 +442,9 @@ _LOOP_METRICS = (
 
 def _loop(task: ChunkTask) -> dict[str, np.ndarray]:
     """A chunk of linear analyses (`twoinertia.design.evaluate_design`)."""
-    from twoinertia.design import evaluate_design
+    # evaluate_design's stability flags are the bench loop's; its ideal step comes from
+    # this loop, whose stability it does not report.
+    from twoinertia.design import _ideal_loop, evaluate_design
 
     ctx = task.context
     n = task.runs.size
@@ -451,7 +456,8 @@ def _loop(task: ChunkTask) -> dict[str, np.ndarray]:
             ev = evaluate_design(design, plant)
         except TwoInertiaError:
             continue
-        if not (ev.meets["stable_jtc"] and ev.meets["stable_ltc"]):
+        stable_ideal = _ideal_loop(design, plant).max_pole_radius() < 1.0
+        if not (ev.meets["stable_jtc"] and ev.meets["stable_ltc"] and stable_ideal):
             status[i] = "unstable"
             continue
         status[i] = "ok"
