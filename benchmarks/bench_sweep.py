@@ -12,10 +12,13 @@ All ratios are measured in one run of this script (the machine may be shared):
   Target <= 1.2.
 - ``dask_overhead``: the same ``--runs`` (2,000) Fig. 9 runs (a sweep over the
   true eps and the amplitude) through `twoinertia.sweep.run_sweep` on a
-  LocalCluster of one worker (chunks of 250, Parquet files written) against
+  LocalCluster of one worker (chunks of 500, Parquet files written) against
   the same chunks computed in this process: ``t_dask / t_in_process - 1``
   (target <= 0.15). Cluster start-up and the workers' warm-up are excluded
-  (reported separately).
+  (reported separately); the in-process, one-worker and two-worker sweeps are
+  interleaved ``--repeat`` times and the best of each kept.
+  ``dask_overhead_cpu`` is the same ratio of CPU time (client, scheduler and
+  worker processes against this process), which other load disturbs less.
 - ``two_vs_one_worker``: the sweep's time on one worker over its time on two
   (target >= 1.7 on an idle two-core machine).
 - ``runs_per_s``: runs per second of the sweep on two workers.
@@ -50,7 +53,7 @@ def _spec(n_runs: int):
         {
             "name": "bench_fig09",
             "scenario": "sine",
-            "chunk_size": 250,
+            "chunk_size": 500,
             "parameters": {
                 "eps": {"range": ["0 mrad", "12 mrad"], "points": n_eps},
                 "amplitude_Nm": {"range": [0.5, 1.5], "points": max(1, n_runs // n_eps)},
@@ -96,54 +99,64 @@ def batched_vs_single(repeat: int) -> dict[str, float]:
     return {"single_s": s, "batched_per_run_s": b, "batched_vs_single": b / s}
 
 
-def _in_process(spec) -> float:
+def _in_process(spec) -> tuple[float, float]:
+    """Wall and CPU time of every chunk computed in this process."""
     from twoinertia.sweep import plan
     from twoinertia.sweep.runner import compute_chunk
     from twoinertia.sweep.scenarios import ChunkTask, make_context
 
     p = plan(spec)
     ctx = make_context(spec.scenario, spec.settings)
-    compute_chunk(ChunkTask(0, ctx, *p.chunk(0)))  # warm, as the workers are
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for i in range(p.n_chunks):
         compute_chunk(ChunkTask(i, ctx, *p.chunk(i)))
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
-def _on_cluster(spec, workers: int, repeat: int) -> tuple[float, float]:
-    from distributed import Client, LocalCluster
+def _cluster(workers: int):
+    from distributed import LocalCluster
 
+    return LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=":0",  # any free port: 8787 may be taken
+        silence_logs=logging.ERROR,
+    )
+
+
+def _on_cluster(spec, client) -> tuple[float, float]:
+    """Wall time of the sweep and CPU time of this process (client and scheduler) and workers."""
     from twoinertia.sweep import run_sweep
 
-    t0 = time.perf_counter()
-    with (
-        LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        ) as cluster,
-        Client(cluster, set_as_default=False) as client,
-    ):
-        client.wait_for_workers(workers)
-        start = time.perf_counter() - t0
-        times = []
-        for _ in range(repeat):
-            with tempfile.TemporaryDirectory() as d:
-                res = run_sweep(spec, Path(d) / "o", client=client, progress=False, summary=False)
-                times.append(res.seconds)
-    return min(times), start
+    w0, c0 = client.run(time.process_time), time.process_time()
+    with tempfile.TemporaryDirectory() as d:
+        res = run_sweep(spec, Path(d) / "o", client=client, progress=False, summary=False)
+    w1, c1 = client.run(time.process_time), time.process_time()
+    return res.seconds, c1 - c0 + sum(w1[w] - w0[w] for w in w1)
 
 
 def run(n_runs: int, repeat: int) -> dict[str, float]:
+    from distributed import Client
+
     load_before = os.getloadavg()
     out = batched_vs_single(repeat)
     spec = _spec(n_runs)
-    t_in = min(_in_process(spec) for _ in range(repeat))
-    t1, start1 = _on_cluster(spec, 1, repeat)
-    t2, start2 = _on_cluster(spec, 2, repeat)
+    t0 = time.perf_counter()
+    with _cluster(1) as c1, _cluster(2) as c2:
+        with Client(c1, set_as_default=False) as one, Client(c2, set_as_default=False) as two:
+            one.wait_for_workers(1)
+            two.wait_for_workers(2)
+            start = time.perf_counter() - t0
+            _in_process(spec)  # warm, as the workers are
+            times: dict[str, list[tuple[float, float]]] = {"in": [], "one": [], "two": []}
+            for _ in range(repeat):  # interleaved: the three see the same load
+                times["in"].append(_in_process(spec))
+                times["one"].append(_on_cluster(spec, one))
+                times["two"].append(_on_cluster(spec, two))
+    t_in, t1, t2 = (min(w for w, _ in times[k]) for k in ("in", "one", "two"))
+    cpu_in, cpu1 = (min(c for _, c in times[k]) for k in ("in", "one"))
     n = len(next(iter(_sample(spec).values())))
     out.update(
         {
@@ -151,8 +164,9 @@ def run(n_runs: int, repeat: int) -> dict[str, float]:
             "in_process_s": t_in,
             "dask_1_worker_s": t1,
             "dask_2_workers_s": t2,
-            "cluster_start_s": max(start1, start2),
+            "cluster_start_s": start,
             "dask_overhead": t1 / t_in - 1.0,
+            "dask_overhead_cpu": cpu1 / cpu_in - 1.0,
             "two_vs_one_worker": t1 / t2,
             "runs_per_s": n / t2,
             "load_before": load_before[0],
@@ -173,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--runs", type=int, default=2000, help="runs of the Dask comparison")
-    ap.add_argument("--repeat", type=int, default=3, help="repetitions (the best is kept)")
+    ap.add_argument("--repeat", type=int, default=5, help="repetitions (the best is kept)")
     args = ap.parse_args(argv)
     res = run(args.runs, args.repeat)
     if args.json:
@@ -190,7 +204,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(
         f"dask overhead       {r['dask_overhead']:+.3f}  (1 worker {r['dask_1_worker_s']:.2f} s, "
-        f"in process {r['in_process_s']:.2f} s, {r['runs']} runs; target <= 0.15)"
+        f"in process {r['in_process_s']:.2f} s, {r['runs']} runs; target <= 0.15; "
+        f"CPU time {r['dask_overhead_cpu']:+.3f})"
     )
     print(
         f"2 vs 1 worker       {r['two_vs_one_worker']:.2f}x (2 workers "
