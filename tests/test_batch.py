@@ -30,7 +30,12 @@ SINE = MetricSpec(
     stuck_window_s=base.STUCK_WINDOW_S,
 )
 T_STEP = 0.05
-STEP = MetricSpec("step", t_step_s=T_STEP, vibration_delay_s=base.VIBRATION_DELAY_S)
+STEP = MetricSpec(
+    "step",
+    t_step_s=T_STEP,
+    transient_window_s=base.TRANSIENT_WINDOW_S,
+    vibration_delay_s=base.VIBRATION_DELAY_S,
+)
 T_DIST = 0.3
 DIST = MetricSpec("disturbance", t_dist_s=T_DIST, final_window_s=base.FINAL_WINDOW_S)
 PLANT_COLS = ("theta_M", "theta_L", "omega_M", "omega_L", "T_s", "T_M", "T_Lm", "d_L")

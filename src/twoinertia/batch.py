@@ -22,8 +22,9 @@ equal to the last bit). Metric kinds (`METRICS`), their windows set by
   ``stuck_time_s``, ``peak_motor_torque_Nm``, ``peak_motor_torque_at_reversal_Nm``
   (`twoinertia.scenarios.base.sine_metrics`);
 * ``step``: ``rms_error_Nm``, ``overshoot_pct``, ``rise_time_s``,
-  ``settling_time_s``, ``residual_vibration_Nm``, ``peak_motor_torque_Nm``,
-  of a step whose height is the reference's scale (`base.step_metrics`);
+  ``settling_time_s``, ``transient_rms_error_Nm``, ``residual_vibration_Nm``,
+  ``peak_motor_torque_Nm``, of a step whose height is the reference's scale
+  (`base.step_metrics`);
 * ``disturbance``: ``rms_joint_torque_error_Nm``, ``rms_load_torque_error_Nm``,
   ``final_joint_torque_Nm``, ``final_load_torque_Nm``, ``peak_motor_torque_Nm``
   (`base.disturbance_metrics`).
@@ -78,6 +79,7 @@ METRICS: dict[str, tuple[str, ...]] = {
         "overshoot_pct",
         "rise_time_s",
         "settling_time_s",
+        "transient_rms_error_Nm",
         "residual_vibration_Nm",
         "peak_motor_torque_Nm",
     ),
@@ -97,7 +99,18 @@ DIVERGED = 4
 _KINDS = tuple(METRICS)
 _N_METRICS = max(len(v) for v in METRICS.values())
 # Layout of the metric parameters handed to the kernel.
-_P_REV_W, _P_REV_H, _P_BAND, _P_STUCK_W, _P_T_STEP, _P_VIB, _P_T_DIST, _P_FINAL, _P_DIV = range(9)
+(
+    _P_REV_W,
+    _P_REV_H,
+    _P_BAND,
+    _P_STUCK_W,
+    _P_T_STEP,
+    _P_TRANS,
+    _P_VIB,
+    _P_T_DIST,
+    _P_FINAL,
+    _P_DIV,
+) = range(10)
 
 
 @dataclass(frozen=True)
@@ -118,6 +131,8 @@ class MetricSpec:
         Window examined after each reversal for sticking [s] (sine).
     t_step_s : float
         Step time [s] (step).
+    transient_window_s : float
+        The transient's RMS error is taken over this long after the step [s] (step).
     vibration_delay_s : float
         Residual vibration is the RMS error from ``t_step_s`` plus this on [s] (step).
     t_dist_s : float
@@ -134,6 +149,7 @@ class MetricSpec:
     stuck_band_Nm: float = math.nan
     stuck_window_s: float = math.nan
     t_step_s: float = math.nan
+    transient_window_s: float = math.nan
     vibration_delay_s: float = math.nan
     t_dist_s: float = math.nan
     final_window_s: float = math.nan
@@ -141,7 +157,7 @@ class MetricSpec:
 
     _NEEDS = {
         "sine": ("reversal_window_s", "reversal_half_window_s", "stuck_band_Nm", "stuck_window_s"),
-        "step": ("t_step_s", "vibration_delay_s"),
+        "step": ("t_step_s", "transient_window_s", "vibration_delay_s"),
         "disturbance": ("t_dist_s", "final_window_s"),
     }
 
@@ -170,6 +186,7 @@ class MetricSpec:
                 self.stuck_band_Nm,
                 self.stuck_window_s,
                 self.t_step_s,
+                self.transient_window_s,
                 self.vibration_delay_s,
                 self.t_dist_s,
                 self.final_window_s,
@@ -301,9 +318,11 @@ def _metrics(kind, p, t, log, ref, scale, e, revs, per, tmp, out):
             out[1] = math.nan
             out[2] = math.nan
             out[3] = math.nan
-        i0, i1 = tm.window_span(t, t_step + p[_P_VIB], t[n - 1])
+        i0, i1 = tm.window_span(t, t_step, t_step + p[_P_TRANS])
         out[4] = tm.rms_span(t, e, i0, i1) if i1 - i0 >= 2 else math.nan
-        out[5] = tm.peak_span(T_M, 0, n)
+        i0, i1 = tm.window_span(t, t_step + p[_P_VIB], t[n - 1])
+        out[5] = tm.rms_span(t, e, i0, i1) if i1 - i0 >= 2 else math.nan
+        out[6] = tm.peak_span(T_M, 0, n)
     else:  # disturbance
         i0, i1 = tm.window_span(t, p[_P_T_DIST], t[n - 1])
         f0, f1 = tm.window_span(t, t[n - 1] - p[_P_FINAL], t[n - 1])

@@ -375,7 +375,10 @@ def _simulate(task: ChunkTask) -> dict[str, np.ndarray]:
         )
     elif ctx.scenario == "step":
         mspec = batch.MetricSpec(
-            "step", t_step_s=s["t_step_s"], vibration_delay_s=base.VIBRATION_DELAY_S
+            "step",
+            t_step_s=s["t_step_s"],
+            transient_window_s=base.TRANSIENT_WINDOW_S,
+            vibration_delay_s=base.VIBRATION_DELAY_S,
         )
     else:
         mspec = batch.MetricSpec(
