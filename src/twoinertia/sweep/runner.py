@@ -252,8 +252,8 @@ def _connect(scheduler: str | None, workers: int | None) -> Iterator[Any]:
 class _Progress:
     """A progress bar on stderr (one updated line on a terminal, else a line per 10 %)."""
 
-    def __init__(self, name: str, n_chunks: int, n_runs: int, done: int, enabled: bool) -> None:
-        self.name, self.total, self.n_runs = name, n_chunks, n_runs
+    def __init__(self, name: str, n_chunks: int, done: int, enabled: bool) -> None:
+        self.name, self.total = name, n_chunks
         self.done, self.runs, self.enabled = done, 0, enabled
         self.t0 = time.perf_counter()
         self.tty = sys.stderr.isatty()
@@ -346,12 +346,12 @@ def run_sweep(
         _check_axes(spec, ctx)
         store.begin(manifest)
         todo = [i for i in range(p.n_chunks) if i not in done]
-        bar = _Progress(spec.name, p.n_chunks, p.runs.size, len(done), progress)
         seconds = 0.0
         ran = sum(p.chunk(i)[0].size for i in todo)
         if todo:
             first = ChunkTask(todo[0], ctx, *p.chunk(todo[0]))
             client.register_plugin(WarmUp(first))  # returns when every worker is warm
+            bar = _Progress(spec.name, p.n_chunks, len(done), progress)
             t0 = time.perf_counter()
             _run_chunks(client, spec, ctx, p, todo, store, bar, on_chunk)
             seconds = time.perf_counter() - t0

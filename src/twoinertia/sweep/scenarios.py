@@ -1,16 +1,16 @@
 """The sweep scenarios: what one run of a sweep is, its parameters and its metrics.
 
-=============  ===============================================================  ==============
-scenario       one run                                                          engine
-=============  ===============================================================  ==============
-``sine``       the Fig. 9/12/17 sine (1 N m, 2 Hz, 2 s) through the backlash,   `run_batch`
-               ideal (Section IV) or on the bench (Section V)
-``step``       the Figs. 8/11 step (1 N m at 0.05 s, 50 Hz filter, 0.5 s)       `run_batch`
-``disturbance``  the Figs. 10/15 step plus a load disturbance (0.5 N m at 0.3 s)  `run_batch`
-``loop``       linear analysis only: `twoinertia.design.evaluate_design`         python-control
-               (sensitivity peaks, the step overshoot of the bench and ideal
-               loops)
-=============  ===============================================================  ==============
+===============  ==============================================================  ==============
+scenario         one run                                                         engine
+===============  ==============================================================  ==============
+``sine``         the Fig. 9/12/17 sine (1 N m, 2 Hz, 2 s) through the backlash,  `run_batch`
+                 ideal (Section IV) or on the bench (Section V)
+``step``         the Figs. 8/11 step (1 N m at 0.05 s, 50 Hz filter, 0.5 s)      `run_batch`
+``disturbance``  the Figs. 10/15 step, a 0.5 N m load disturbance at 0.3 s       `run_batch`
+``loop``         linear analysis only: `twoinertia.design.evaluate_design`       python-control
+                 (sensitivity peaks, the step overshoot of the bench and ideal
+                 loops)
+===============  ==============================================================  ==============
 
 Every run starts from the cases' controller (`twoinertia.scenarios.base`):
 `base_design` of Table I (the criteria-based design for the bench's loop);
