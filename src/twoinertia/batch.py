@@ -543,8 +543,10 @@ def run_batch(
     N = len(runs)
     if N == 0:
         raise ParameterError("runs is empty; give at least one Run")
-    dt = float(runs[0].design.dt) if isinstance(runs[0], Run) else 0.0
-    n = n_steps(duration, dt if dt > 0 else 1.0)
+    if not (isinstance(runs[0], Run) and isinstance(runs[0].design, ControllerDesign)):
+        raise ParameterError("runs[0] must be a twoinertia.batch.Run with a ControllerDesign")
+    dt = float(runs[0].design.dt)
+    n = n_steps(duration, dt)
     checked = _validate(runs, dt, n)
     shape_ids = list(checked)
     shapes = np.stack([checked[k] for k in shape_ids])
