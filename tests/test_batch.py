@@ -10,6 +10,7 @@ the engine's compiled loop and the metric kernels themselves.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -123,26 +124,34 @@ def test_disturbance_metrics_equal_and_traces_optional(design) -> None:
 
 
 def test_unstable_runs_have_a_status_and_nan_metrics(design) -> None:
-    """A loop that overflows, one that grows past the bound, and a stable one."""
+    """A loop that leaves the engine's bounds, one that grows past the batch's bound
+    (10 N m here) within them, one the supervisor stops, and a stable one."""
     shape = _sine(0.5, design.dt)
+    spec = replace(SINE, diverged_Nm=10.0)
     overflow = design.replace(f_torque_Hz=200.0, f_ldob_Hz=200.0, mode="ltc")
-    grows = design.replace(f_vel_Hz=900.0, f_dob_Hz=900.0)
-    runs = [Run(P, d, Signal(shape, 1.0)) for d in (overflow, grows, design)]
-    res = run_batch(runs, 0.5, SINE, servo=LoadServo(), keep_traces=True)
-    assert res.status_names == ["non_finite_state", "diverged", "ok"]
-    for i in (0, 1):
+    grows = design.replace(f_vel_Hz=205.0, f_dob_Hz=205.0)  # to about 35 N m in 0.5 s
+    stopped = design.replace(f_vel_Hz=900.0, f_dob_Hz=900.0)
+    runs = [Run(P, d, Signal(shape, 1.0)) for d in (overflow, grows, stopped, design)]
+    res = run_batch(runs, 0.5, spec, servo=LoadServo(), keep_traces=True)
+    assert res.status_names == ["non_finite_state", "diverged", "supervisor_stop", "ok"]
+    for i in (0, 1, 2):
         assert all(math.isnan(v[i]) for v in res.metrics.values())
         assert 0 < res.step[i] < shape.size
         assert res.t_fail[i] == res.step[i] * design.dt
-    assert all(math.isfinite(v[2]) for v in res.metrics.values())
-    assert math.isnan(res.t_fail[2])
+    assert all(math.isfinite(v[3]) for v in res.metrics.values())
+    assert math.isnan(res.t_fail[3])
     # The single run of the first stops with the engine's error at the same step.
     with pytest.raises(SimulationError, match=f"step {res.step[0]} "):
         simulate(P, overflow, shape, 0.5, servo=LoadServo())
     # The second runs to the end in the engine; the bound is first crossed where recorded.
     single = simulate(P, grows, shape, 0.5, servo=LoadServo())
-    over = np.flatnonzero(np.abs(single.T_s) > SINE.diverged_Nm)
+    over = np.flatnonzero(np.abs(single.T_s) > spec.diverged_Nm)
     assert over[0] == res.step[1]
+    # The third: simulate raises where the supervisor stopped the drive.
+    with pytest.raises(
+        SimulationError, match=f"supervisor stopped the drive at step {res.step[2]} "
+    ):
+        simulate(P, stopped, shape, 0.5, servo=LoadServo())
 
 
 def test_bad_batches_raise_one_line_errors(design) -> None:

@@ -29,13 +29,17 @@ equal to the last bit). Metric kinds (`METRICS`), their windows set by
   ``final_joint_torque_Nm``, ``final_load_torque_Nm``, ``peak_motor_torque_Nm``
   (`base.disturbance_metrics`).
 
-Status of a run (`STATUS`, the codes of `twoinertia.engine` plus one): ``ok``;
+Status of a run (`STATUS`, the codes of `twoinertia.engine` plus two): ``ok``;
 ``non_finite_command`` (the controller returned NaN/inf); ``chatter`` (more
 contact events than allowed in one period); ``non_finite_state`` (the plant
-state overflowed); ``diverged`` (the joint torque exceeded
-``MetricSpec.diverged_Nm``, 1000 N m by default: the engine stops only on
-non-finite values, and an unstable loop can grow for the whole run without
-overflowing). A run that is not ``ok`` has NaN metrics and the step where it
+state overflowed or left the engine's divergence bounds,
+`twoinertia.engine.OMEGA_LIMIT` and ``THETA_LIMIT``); ``diverged`` (the joint
+torque exceeded ``MetricSpec.diverged_Nm``, 1000 N m by default: an unstable
+loop can grow for the whole run within the engine's bounds);
+``supervisor_stop`` (the controller's fault supervisor stopped the drive,
+`twoinertia.supervisor`: no fault is injected in a batch, so the loop
+misbehaved or the plant is outside the supervisor's model; `simulate` raises
+for the same run). A run that is not ``ok`` has NaN metrics and the step where it
 failed in ``BatchResult.step``.
 
 Where it stops holding: the bench's torque-sensor reading
@@ -60,6 +64,8 @@ from twoinertia.blocks import PID
 from twoinertia.controller import ControllerDesign
 from twoinertia.engine import EXTRA, FIG7, N_LOG, LoadServo, Trace, _run, input_array, n_steps
 from twoinertia.errors import ParameterError
+from twoinertia.faults import N_COEF as FAULT_N_COEF
+from twoinertia.faults import N_STATE as FAULT_N_STATE
 from twoinertia.params import PlantParams
 from twoinertia.plant import initial_state, plant_table
 from twoinertia.sensors import SensorConfig
@@ -93,9 +99,11 @@ METRICS: dict[str, tuple[str, ...]] = {
 }
 """Metric kind -> the metrics a batch of that kind computes, in column order."""
 
-STATUS = ("ok", "non_finite_command", "chatter", "non_finite_state", "diverged")
+STATUS = ("ok", "non_finite_command", "chatter", "non_finite_state", "diverged", "supervisor_stop")
 """Status names by code (0-3 are `twoinertia.engine`'s OK, BAD_INPUT, ZENO, BAD_STATE)."""
 DIVERGED = 4
+SUPERVISOR_STOP = 5
+_X_FAULT = EXTRA.index("fault_code")
 _KINDS = tuple(METRICS)
 _N_METRICS = max(len(v) for v in METRICS.values())
 # Layout of the metric parameters handed to the kernel.
@@ -396,6 +404,9 @@ def _batch(
     revs,
     per,
     tmp,
+    no_fault,
+    fault_state,
+    xm,
     status,
     step,
     events,
@@ -432,9 +443,19 @@ def _batch(
             theta_ref,
             delays[i],
             1.0,
+            no_fault,
+            fault_state,
+            xm,
             log,
             extras[li],
         )
+        if st == 0:
+            fault_code = extras[li][_X_FAULT]
+            for j in range(n):
+                if fault_code[j] != 0.0:
+                    st = SUPERVISOR_STOP
+                    k = j
+                    break
         if st == 0:
             T_s = log[4]
             for j in range(n):
@@ -653,6 +674,9 @@ def run_batch(
             revs,
             per,
             tmp,
+            np.zeros(FAULT_N_COEF),
+            np.zeros(FAULT_N_STATE),
+            np.empty(4),
             status[sl],
             step[sl],
             events[sl],
