@@ -509,6 +509,19 @@ def max_error_after_reversal(t: Any, y: Any, ref: Any, window_s: float = 0.05) -
     i.e. ``max |y - ref|`` over all windows ``[t_r, t_r + window_s]`` that end
     inside the record. NaN if there is no such window (no reversal, or only one too
     close to the end of the record).
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    y, ref : array_like, shape (n,)
+        Joint-torque response and reference [N m].
+    window_s : float, optional
+        Window length after each reversal [s], > 0.
+
+    Returns
+    -------
+    float
     """
     per = max_error_after_reversal_per_reversal(t, y, ref, window_s)
     return float(finite_max(per, per.size))
@@ -565,6 +578,21 @@ def stuck_time(t: Any, y: Any, ref: Any, band_Nm: float, window_s: float) -> flo
 
     The mean of the finite entries of :func:`stuck_time_per_reversal` (see there for
     the definition). NaN if no reversal has a complete window in the record.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times [s].
+    y, ref : array_like, shape (n,)
+        Joint-torque response and reference [N m].
+    band_Nm : float
+        Half-width of the band around 0 N m counted as stuck [N m], > 0.
+    window_s : float
+        Window examined after each reversal [s], > 0.
+
+    Returns
+    -------
+    float
     """
     per = stuck_time_per_reversal(t, y, ref, band_Nm, window_s)
     return float(finite_mean(per, per.size))

@@ -68,7 +68,19 @@ def _as_float(name: str, value: Any) -> float:
 
 
 def check_finite(name: str, value: Any) -> float:
-    """Return ``value`` as float, or raise naming ``name`` if it is not a finite real."""
+    """Return ``value`` as float, or raise naming ``name`` if it is not a finite real.
+
+    Parameters
+    ----------
+    name : str
+        The field named in the error.
+    value : Any
+        The value.
+
+    Returns
+    -------
+    float
+    """
     v = _as_float(name, value)
     if not math.isfinite(v):
         raise ParameterError(f"{name} must be finite, got {v!r}")
@@ -76,7 +88,21 @@ def check_finite(name: str, value: Any) -> float:
 
 
 def check_positive(name: str, value: Any, unit: str = "") -> float:
-    """Return ``value`` as float, or raise naming ``name`` unless 0 < value < inf."""
+    """Return ``value`` as float, or raise naming ``name`` unless 0 < value < inf.
+
+    Parameters
+    ----------
+    name : str
+        The field named in the error.
+    value : Any
+        The value.
+    unit : str
+        Its unit, for the message.
+
+    Returns
+    -------
+    float
+    """
     v = check_finite(name, value)
     if not v > 0.0:
         raise ParameterError(
@@ -86,7 +112,21 @@ def check_positive(name: str, value: Any, unit: str = "") -> float:
 
 
 def check_nonnegative(name: str, value: Any, unit: str = "") -> float:
-    """Return ``value`` as float, or raise naming ``name`` unless 0 <= value < inf."""
+    """Return ``value`` as float, or raise naming ``name`` unless 0 <= value < inf.
+
+    Parameters
+    ----------
+    name : str
+        The field named in the error.
+    value : Any
+        The value.
+    unit : str
+        Its unit, for the message.
+
+    Returns
+    -------
+    float
+    """
     v = check_finite(name, value)
     if not v >= 0.0:
         raise ParameterError(
@@ -155,7 +195,17 @@ class PlantParams:
         limits.check_representable(self)
 
     def replace(self, **changes: Any) -> PlantParams:
-        """Return a copy with ``changes`` applied (validated; unknown names raise)."""
+        """Return a copy with ``changes`` applied (validated; unknown names raise).
+
+        Parameters
+        ----------
+        **changes
+            Field name -> new value (SI).
+
+        Returns
+        -------
+        PlantParams
+        """
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise ParameterError(

@@ -73,7 +73,17 @@ class BenchResult:
         }
 
     def write_params(self, path: str | os.PathLike[str]) -> Path:
-        """Write the parameter file with its ``[uncertainty]`` table (atomically)."""
+        """Write the parameter file with its ``[uncertainty]`` table (atomically).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The TOML file.
+
+        Returns
+        -------
+        pathlib.Path
+        """
         m = self.fit.modal
         comments = [
             f"identified from {self.frf_log.source} (FRF, {self.frf.method}) and"

@@ -10,7 +10,17 @@ __all__ = ["BacklashEstimate", "num"]
 
 
 def num(x: float) -> float | None:
-    """``float(x)``, or None for NaN/inf (strict JSON)."""
+    """``float(x)``, or None for NaN/inf (strict JSON).
+
+    Parameters
+    ----------
+    x : float
+        A value.
+
+    Returns
+    -------
+    float or None
+    """
     return float(x) if math.isfinite(x) else None
 
 

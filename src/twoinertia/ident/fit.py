@@ -167,7 +167,17 @@ class FitResult:
     eiv: bool = False
 
     def ci(self, name: str) -> tuple[float, float]:
-        """95 % confidence interval of a parameter or modal quantity (normal, from its std)."""
+        """95 % confidence interval of a parameter or modal quantity (normal, from its std).
+
+        Parameters
+        ----------
+        name : str
+            A parameter (``J_M``, ...) or a modal quantity (``zeta_resonance``, ...).
+
+        Returns
+        -------
+        (float, float)
+        """
         z = t_quantile(math.inf)
         if name in self.modal:
             v, sd = self.modal[name], self.modal_std[name]
@@ -176,7 +186,19 @@ class FitResult:
         return v - z * sd, v + z * sd
 
     def to_params(self, eps: float = PlantParams.eps, c_contact: float = 0.0) -> PlantParams:
-        """`PlantParams` with the fitted values and the given backlash half-width ``eps`` [rad]."""
+        """`PlantParams` with the fitted values.
+
+        Parameters
+        ----------
+        eps : float
+            Backlash half-width [rad] (the FRF cannot see it).
+        c_contact : float
+            Contact damping [N m s/rad].
+
+        Returns
+        -------
+        PlantParams
+        """
         return PlantParams(
             J_M=self.J_M,
             J_L=self.J_L,
@@ -190,7 +212,18 @@ class FitResult:
     def response(
         self, f: NDArray[np.float64]
     ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
-        """Fitted model FRFs (H_M, H_L) at ``f`` [Hz], as in the fit (hold and delay included)."""
+        """Fitted model FRFs (H_M, H_L), as in the fit (hold and delay included).
+
+        Parameters
+        ----------
+        f : ndarray
+            Frequencies [Hz].
+
+        Returns
+        -------
+        (ndarray, ndarray) of complex
+            [rad/(N m)].
+        """
         return two_inertia_response(
             f, self.J_M, self.J_L, self.K, self.D_M, self.D_L, T_d=self.T_d or 0.0, dt=self.dt
         )

@@ -192,7 +192,17 @@ class Log:
         return cls(**{name: columns[name] for name in COLUMNS if name in columns}, source=source)
 
     def head(self, n: int) -> Log:
-        """The first ``n`` samples."""
+        """The first ``n`` samples.
+
+        Parameters
+        ----------
+        n : int
+            Number of samples kept.
+
+        Returns
+        -------
+        Log
+        """
         cols = {name: getattr(self, name) for name in COLUMNS if getattr(self, name) is not None}
         return Log.from_columns({k: v[:n] for k, v in cols.items()}, self.source)
 

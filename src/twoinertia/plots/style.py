@@ -74,6 +74,11 @@ class Margins:
     ``left`` holds the y tick labels and y label, ``bottom`` the x ones,
     ``top`` the title; ``hgap`` separates rows (title of the lower panel plus
     the x labels of the upper one, unless they share x), ``wgap`` columns.
+
+    Parameters
+    ----------
+    left, right, bottom, top, hgap, wgap : float
+        The margins and gaps [inch].
     """
 
     left: float = 0.8

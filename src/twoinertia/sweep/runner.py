@@ -80,7 +80,17 @@ class Plan:
         return math.ceil(self.runs.size / self.chunk_size)
 
     def chunk(self, index: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Run numbers and parameter values of chunk ``index``."""
+        """Run numbers and parameter values of a chunk.
+
+        Parameters
+        ----------
+        index : int
+            Chunk number.
+
+        Returns
+        -------
+        (ndarray, dict of str to ndarray)
+        """
         sl = slice(index * self.chunk_size, (index + 1) * self.chunk_size)
         return self.runs[sl], {k: v[sl] for k, v in self.values.items()}
 

@@ -51,7 +51,17 @@ class SweepStore:
         return self.out / MANIFEST
 
     def chunk_path(self, index: int) -> Path:
-        """File of chunk ``index``."""
+        """File of a chunk.
+
+        Parameters
+        ----------
+        index : int
+            Chunk number.
+
+        Returns
+        -------
+        pathlib.Path
+        """
         return self.out / f"part-{index:05d}.parquet"
 
     def done(self) -> set[int]:
