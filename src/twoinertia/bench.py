@@ -123,7 +123,18 @@ class BenchConfig:
         return SensorConfig(encoder_bits=self.encoder_bits).resolution
 
     def replace(self, **changes: Any) -> BenchConfig:
-        """A copy with ``changes`` (validated)."""
+        """A copy with some settings changed.
+
+        Parameters
+        ----------
+        **changes
+            Field names of `BenchConfig` and their new values; validated like
+            the constructor's (an unknown name raises a `ConfigError`).
+
+        Returns
+        -------
+        BenchConfig
+        """
         return _replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:

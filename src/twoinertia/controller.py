@@ -581,7 +581,19 @@ class ControllerDesign:
         return {k: self.blocks[k] for k in ("DOB", "RFOB", "LDOB")}
 
     def sensors(self, encoder_bits: int | None = None) -> SensorConfig:
-        """What the deployed controller computes from ``encoder_bits`` encoders (its estimator)."""
+        """The sensor configuration this controller measures with.
+
+        Parameters
+        ----------
+        encoder_bits : int, optional
+            Encoder resolution [bits per revolution]; default ideal angles.
+
+        Returns
+        -------
+        SensorConfig
+            The encoders and this design's velocity estimator (what the
+            deployed controller computes from the angles).
+        """
         return SensorConfig(
             encoder_bits=encoder_bits,
             velocity=self.velocity.method,
@@ -607,11 +619,34 @@ class ControllerDesign:
         return out
 
     def replace(self, **changes: Any) -> ControllerDesign:
-        """A copy with ``changes`` (validated)."""
+        """A copy with some settings changed.
+
+        Parameters
+        ----------
+        **changes
+            Field names of `ControllerDesign` and their new values; the gains
+            and blocks are derived and validated again.
+
+        Returns
+        -------
+        ControllerDesign
+        """
         return replace(self, **changes)
 
     def with_tuned_sigmoid(self, a: float | None = None) -> ControllerDesign:
-        """Sigmoid compensation with ``K_sig`` tuned to the nominal eps (Section VI rule)."""
+        """This design with sigmoid compensation tuned to the nominal backlash.
+
+        Parameters
+        ----------
+        a : float, optional
+            Sigmoid gain of eq. (5) [1/rad]; default this design's ``a``.
+
+        Returns
+        -------
+        ControllerDesign
+            ``compensation='sigmoid'`` with ``K_sig`` from `tune_K_sig` for the
+            nominal eps (the Section VI rule).
+        """
         a = self.a if a is None else a
         return self.replace(compensation="sigmoid", a=a, K_sig=tune_K_sig(self.nominal.eps, a))
 

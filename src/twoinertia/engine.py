@@ -477,12 +477,32 @@ class _Compiled:
 
 @dataclass(frozen=True)
 class TorqueInput:
-    """Open loop: the motor torque [N m] given as a number, an array or ``f(t)``."""
+    """Open loop: the motor torque applied as given.
+
+    Parameters
+    ----------
+    T_M : float, array or callable ``f(t)``
+        Motor torque [N m] sampled at ``t_k``.
+    """
 
     T_M: Any
 
     def compiled(self, n: int, dt: float) -> _Compiled:
-        """The loop's arguments for ``n`` samples at ``dt`` [s]."""
+        """The compiled loop's arguments for this controller.
+
+        Parameters
+        ----------
+        n : int
+            Number of samples of the run.
+        dt : float
+            Sampling period [s].
+
+        Returns
+        -------
+        _Compiled
+            Controller kind, coefficients, initial state and references
+            sampled at ``t_k`` (one row per reference).
+        """
         u = input_array("T_M", self.T_M, n, dt)
         return _Compiled(TORQUE_INPUT, np.zeros(1), np.zeros(1), u[None, :])
 
@@ -513,7 +533,21 @@ class VelocityPI:
         check_finite("K_i", self.K_i)
 
     def compiled(self, n: int, dt: float) -> _Compiled:
-        """The loop's arguments for ``n`` samples at ``dt`` [s]."""
+        """The compiled loop's arguments for this controller.
+
+        Parameters
+        ----------
+        n : int
+            Number of samples of the run.
+        dt : float
+            Sampling period [s].
+
+        Returns
+        -------
+        _Compiled
+            Controller kind, coefficients, initial state and references
+            sampled at ``t_k`` (one row per reference).
+        """
         w = input_array("omega_ref", self.omega_ref, n, dt)
         coef = np.array([float(self.K_p), float(self.K_i), dt])
         return _Compiled(VELOCITY_PI, coef, np.zeros(1), w[None, :])
@@ -593,7 +627,21 @@ class LinearController:
         )
 
     def compiled(self, n: int, dt: float) -> _Compiled:
-        """The loop's arguments for ``n`` samples at ``dt`` [s]."""
+        """The compiled loop's arguments for this controller.
+
+        Parameters
+        ----------
+        n : int
+            Number of samples of the run.
+        dt : float
+            Sampling period [s].
+
+        Returns
+        -------
+        _Compiled
+            Controller kind, coefficients, initial state and references
+            sampled at ``t_k`` (one row per reference).
+        """
         A, B, C, D, idx = self._matrices(dt)
         nx, nu = A.shape[0], idx.size
         coef = np.concatenate(([nx, nu], idx, A.ravel(), B.ravel(), C.ravel(), D.ravel()))
@@ -628,7 +676,21 @@ class JointTorqueControl:
             )
 
     def compiled(self, n: int, dt: float) -> _Compiled:
-        """The loop's arguments for ``n`` samples at ``dt`` [s]."""
+        """The compiled loop's arguments for this controller.
+
+        Parameters
+        ----------
+        n : int
+            Number of samples of the run.
+        dt : float
+            Sampling period [s].
+
+        Returns
+        -------
+        _Compiled
+            Controller kind, coefficients, initial state and references
+            sampled at ``t_k`` (one row per reference).
+        """
         if not math.isclose(dt, self.design.dt, rel_tol=1e-12):
             raise ParameterError(
                 f"the design has dt = {self.design.dt} s but the run has dt = {dt} s"
@@ -645,6 +707,19 @@ class LoadServo:
     damped position loop on the nominal load inertia (``K_p = J_L w^2``,
     ``K_d = 2 J_L w``, ``K_i = K_p w / 10``), which holds the load against the
     joint torques of the paper's figures within a fraction of a radian.
+
+    Parameters
+    ----------
+    K_p : float
+        Proportional gain [N m/rad].
+    K_i : float
+        Integral gain [N m/(rad s)].
+    K_d : float
+        Derivative gain [N m s/rad].
+    theta_L_ref : float, array or callable ``f(t)``
+        Load angle reference [rad] sampled at ``t_k``.
+    T_max : float
+        Saturation of the servo torque [N m] (default none).
     """
 
     K_p: float = 1.05e-3 * (2 * math.pi * 10.0) ** 2
@@ -654,7 +729,18 @@ class LoadServo:
     T_max: float = math.inf
 
     def pid(self, dt: float) -> PID:
-        """The discrete PID block at ``dt``."""
+        """The discrete PID block of this servo.
+
+        Parameters
+        ----------
+        dt : float
+            Sampling period [s].
+
+        Returns
+        -------
+        PID
+            The `twoinertia.blocks.PID` with this servo's gains and saturation.
+        """
         return PID(self.K_p, self.K_i, self.K_d, dt, u_min=-self.T_max, u_max=self.T_max)
 
 
@@ -944,7 +1030,21 @@ def simulate(
 def plant_x0(
     params: PlantParams, x0: tuple[float, float, float, float] | None = None
 ) -> np.ndarray:
-    """Initial state ``[theta_M, theta_L, omega_M, omega_L, location]`` for `plant_iosystem`."""
+    """Initial state of `plant_iosystem`.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant (its backlash decides the initial contact location).
+    x0 : tuple of 4 floats, optional
+        ``(theta_M, theta_L, omega_M, omega_L)`` [rad, rad, rad/s, rad/s];
+        default at rest at the origin.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[theta_M, theta_L, omega_M, omega_L, location]``.
+    """
     return np.array(initial_state(params, x0)[:5])
 
 

@@ -160,8 +160,25 @@ class Fault:
 def inject(f, fs, k, xs, xm):
     """What the controller's encoders see of the plant state ``xs`` at sample ``k``.
 
-    Copies ``xs[:4]`` into ``xm`` and applies the fault ``f`` (`Fault.coefficients`,
-    state ``fs``) to its angles; returns 0.0 for a dropped sample, else 1.0.
+    Copies ``xs[:4]`` into ``xm`` and applies the fault ``f`` to its angles.
+
+    Parameters
+    ----------
+    f : numpy.ndarray
+        The fault's coefficients (`Fault.coefficients`).
+    fs : numpy.ndarray
+        Its state (`Fault.initial_state`), updated in place.
+    k : int
+        Sample index.
+    xs : numpy.ndarray
+        Plant state ``[theta_M, theta_L, omega_M, omega_L, ...]``.
+    xm : numpy.ndarray
+        Output: the state as the encoders read it (4 entries, written).
+
+    Returns
+    -------
+    float
+        0.0 for a dropped sample, else 1.0.
     """
     xm[0] = xs[0]
     xm[1] = xs[1]

@@ -37,7 +37,33 @@ __all__ = ["RealTimeController", "rt_step"]
 
 @kernel
 def rt_step(sc, ss, coef, cs, buf, theta_M, theta_L, T_ref, T_Lm, valid):
-    """Velocity estimation from the angles, then one supervised controller sample."""
+    """Velocity estimation from the angles, then one supervised controller sample.
+
+    The kernel `RealTimeController.step` calls (and the C export reproduces).
+
+    Parameters
+    ----------
+    sc, ss : numpy.ndarray
+        Sensor coefficients and state (`twoinertia.sensors.sense`).
+    coef, cs : numpy.ndarray
+        Controller coefficients and state (``ControllerDesign.coef``,
+        ``ControllerDesign.initial_state()``); the state is updated in place.
+    buf : numpy.ndarray
+        Scratch of 8 entries: the angles in, the measurements at ``buf[4:8]``.
+    theta_M, theta_L : float
+        Encoder angles [rad].
+    T_ref : float
+        Torque reference [N m].
+    T_Lm : float
+        Measured load torque [N m] (LTC).
+    valid : float
+        1.0 for a fresh sample, 0.0 for a dropped one.
+
+    Returns
+    -------
+    float
+        The motor torque command T_M [N m].
+    """
     buf[0] = theta_M
     buf[1] = theta_L
     y = buf[4:8]

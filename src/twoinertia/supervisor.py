@@ -470,7 +470,17 @@ def _stuck(c, s, dth, T_last):
 
 @kernel_inline
 def latch(s, code, T_hold):
-    """Latch fault ``code`` with ``T_hold`` [N m], the last good command, to hold."""
+    """Latch a fault: from now on the supervisor commands `safe_output`.
+
+    Parameters
+    ----------
+    s : numpy.ndarray
+        Supervisor state (``Supervisor.N_STATE`` entries, zero at start), updated in place.
+    code : float
+        The fault bits (`FaultCode`) that tripped it.
+    T_hold : float
+        The last good command [N m], held then ramped to zero.
+    """
     s[S_LATCHED] = 1.0
     s[S_CODE] = code
     s[_S_AGE] = 0.0
@@ -479,7 +489,20 @@ def latch(s, code, T_hold):
 
 @kernel_inline
 def safe_output(c, s):
-    """The command of a latched supervisor: hold, ramp, zero (module docstring) [N m]."""
+    """The command of a latched supervisor: hold, ramp, zero (module docstring).
+
+    Parameters
+    ----------
+    c : numpy.ndarray
+        Supervisor coefficients (`Supervisor.coefficients`).
+    s : numpy.ndarray
+        Supervisor state; its age advances by one sample.
+
+    Returns
+    -------
+    float
+        The safe motor torque command [N m].
+    """
     j = s[_S_AGE]
     s[_S_AGE] = j + 1.0
     n_hold = c[_C_N_HOLD]
@@ -493,5 +516,15 @@ def safe_output(c, s):
 
 @kernel_inline
 def supervising(c):
-    """Whether the supervisor is enabled (its coefficients ``c``)."""
+    """Whether the supervisor is enabled.
+
+    Parameters
+    ----------
+    c : numpy.ndarray
+        Supervisor coefficients (`Supervisor.coefficients`).
+
+    Returns
+    -------
+    bool
+    """
     return c[_C_ON] != 0.0
