@@ -60,6 +60,7 @@ from twoinertia.sensors import SensorConfig, quantize, sense
 from twoinertia.supervisor import describe
 
 __all__ = [
+    "CompiledController",
     "JointTorqueControl",
     "LinearController",
     "LoadServo",
@@ -475,17 +476,8 @@ class _Compiled:
     extra: tuple[str, ...] = ()
 
 
-@dataclass(frozen=True)
-class TorqueInput:
-    """Open loop: the motor torque applied as given.
-
-    Parameters
-    ----------
-    T_M : float, array or callable ``f(t)``
-        Motor torque [N m] sampled at ``t_k``.
-    """
-
-    T_M: Any
+class CompiledController:
+    """Base of the built-in controllers: what `simulate_plant` runs in its compiled loop."""
 
     def compiled(self, n: int, dt: float) -> _Compiled:
         """The compiled loop's arguments for this controller.
@@ -503,12 +495,28 @@ class TorqueInput:
             Controller kind, coefficients, initial state and references
             sampled at ``t_k`` (one row per reference).
         """
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class TorqueInput(CompiledController):
+    """Open loop: the motor torque applied as given.
+
+    Parameters
+    ----------
+    T_M : float, array or callable ``f(t)``
+        Motor torque [N m] sampled at ``t_k``.
+    """
+
+    T_M: Any
+
+    def compiled(self, n: int, dt: float) -> _Compiled:
         u = input_array("T_M", self.T_M, n, dt)
         return _Compiled(TORQUE_INPUT, np.zeros(1), np.zeros(1), u[None, :])
 
 
 @dataclass(frozen=True)
-class VelocityPI:
+class VelocityPI(CompiledController):
     """Drive-side velocity PI with a forward-rectangular integral (BENCH-A).
 
     ``e_k = omega_ref(t_k) - omega_M,k``, ``T_M,k = K_p e_k + K_i I_k``,
@@ -533,21 +541,6 @@ class VelocityPI:
         check_finite("K_i", self.K_i)
 
     def compiled(self, n: int, dt: float) -> _Compiled:
-        """The compiled loop's arguments for this controller.
-
-        Parameters
-        ----------
-        n : int
-            Number of samples of the run.
-        dt : float
-            Sampling period [s].
-
-        Returns
-        -------
-        _Compiled
-            Controller kind, coefficients, initial state and references
-            sampled at ``t_k`` (one row per reference).
-        """
         w = input_array("omega_ref", self.omega_ref, n, dt)
         coef = np.array([float(self.K_p), float(self.K_i), dt])
         return _Compiled(VELOCITY_PI, coef, np.zeros(1), w[None, :])
@@ -557,7 +550,7 @@ _MEASURED = ("theta_M", "theta_L", "omega_M", "omega_L")
 
 
 @dataclass(frozen=True)
-class LinearController:
+class LinearController(CompiledController):
     """A discrete python-control system as a compiled controller: ``T_M = C(z) (r - y)``.
 
     Parameters
@@ -627,21 +620,6 @@ class LinearController:
         )
 
     def compiled(self, n: int, dt: float) -> _Compiled:
-        """The compiled loop's arguments for this controller.
-
-        Parameters
-        ----------
-        n : int
-            Number of samples of the run.
-        dt : float
-            Sampling period [s].
-
-        Returns
-        -------
-        _Compiled
-            Controller kind, coefficients, initial state and references
-            sampled at ``t_k`` (one row per reference).
-        """
         A, B, C, D, idx = self._matrices(dt)
         nx, nu = A.shape[0], idx.size
         coef = np.concatenate(([nx, nu], idx, A.ravel(), B.ravel(), C.ravel(), D.ravel()))
@@ -654,7 +632,7 @@ class LinearController:
 
 
 @dataclass(frozen=True)
-class JointTorqueControl:
+class JointTorqueControl(CompiledController):
     """The Fig. 7 controller of a design with its reference, as a compiled controller.
 
     Parameters
@@ -676,21 +654,6 @@ class JointTorqueControl:
             )
 
     def compiled(self, n: int, dt: float) -> _Compiled:
-        """The compiled loop's arguments for this controller.
-
-        Parameters
-        ----------
-        n : int
-            Number of samples of the run.
-        dt : float
-            Sampling period [s].
-
-        Returns
-        -------
-        _Compiled
-            Controller kind, coefficients, initial state and references
-            sampled at ``t_k`` (one row per reference).
-        """
         if not math.isclose(dt, self.design.dt, rel_tol=1e-12):
             raise ParameterError(
                 f"the design has dt = {self.design.dt} s but the run has dt = {dt} s"
@@ -769,7 +732,7 @@ def _setup(
 
 def _as_builtin(controller: Any) -> Any:
     """A built-in compiled controller for ``controller``, or None for a Python callable."""
-    if hasattr(controller, "compiled"):
+    if isinstance(controller, CompiledController):
         return controller
     ctl = sys.modules.get("control")
     if ctl is not None and isinstance(controller, ctl.LTI):

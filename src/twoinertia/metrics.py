@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from twoinertia._jit import kernel
-from twoinertia.params import ParameterError
+from twoinertia.params import ParameterError, check_finite, check_positive
 
 __all__ = [
     "rms_error",
@@ -309,8 +309,8 @@ def _window(
     t: FloatArray, t_start: float | None, t_end: float | None, min_samples: int
 ) -> tuple[int, int]:
     """Samples ``i0 <= k < i1`` of the closed window (`window_span`), checked."""
-    lo = float(t[0]) if t_start is None else _check_real("t_start", t_start)
-    hi = float(t[-1]) if t_end is None else _check_real("t_end", t_end)
+    lo = float(t[0]) if t_start is None else check_finite("t_start", t_start)
+    hi = float(t[-1]) if t_end is None else check_finite("t_end", t_end)
     if hi < lo:
         raise ParameterError(f"t_end ({hi!r} s) must be >= t_start ({lo!r} s)")
     i0, i1 = window_span(t, lo, hi)
@@ -321,28 +321,6 @@ def _window(
             f"(record [{float(t[0])!r}, {float(t[-1])!r}] s); at least {min_samples} are needed"
         )
     return i0, i1
-
-
-def _check_real(name: str, value: Any) -> float:
-    """Return ``value`` as a finite float, or raise ParameterError naming ``name``."""
-    if isinstance(value, bool):
-        raise ParameterError(f"{name} must be a real number, got bool {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"{name} must be a real number, got {type(value).__name__} {value!r}"
-        ) from None
-    if not math.isfinite(v):
-        raise ParameterError(f"{name} must be finite, got {v!r}")
-    return v
-
-
-def _check_positive(name: str, value: Any, unit: str) -> float:
-    v = _check_real(name, value)
-    if not v > 0.0:
-        raise ParameterError(f"{name} must be > 0 {unit}, got {v!r}")
-    return v
 
 
 def rms_error(
@@ -403,7 +381,7 @@ def rms_after(t: Any, err: Any, t_start: float, t_end: float | None = None) -> f
         RMS of ``err`` over ``[t_start, t_end]`` [N m], as in :func:`rms_error`.
     """
     tt, _, (ee,) = _traces(t, err=err)
-    i0, i1 = _window(tt, _check_real("t_start", t_start), t_end, min_samples=2)
+    i0, i1 = _window(tt, check_finite("t_start", t_start), t_end, min_samples=2)
     return float(rms_span(tt, ee, i0, i1))
 
 
@@ -495,7 +473,7 @@ def max_error_after_reversal_per_reversal(
         Windows may overlap the next reversal; they are not clipped.
     """
     tt, _, (yy, rr) = _traces(t, y=y, ref=ref)
-    w = _check_positive("window_s", window_s, "s")
+    w = check_positive("window_s", window_s, "s")
     revs = _reversals(tt, rr)
     out = np.empty(revs.size)
     peaks_in_windows(tt, yy - rr, revs, revs.size, 0.0, w, out)
@@ -565,8 +543,8 @@ def stuck_time_per_reversal(
     accurate to about one sample.
     """
     tt, _, (yy, rr) = _traces(t, y=y, ref=ref)
-    b = _check_positive("band_Nm", band_Nm, "N m")
-    w = _check_positive("window_s", window_s, "s")
+    b = check_positive("band_Nm", band_Nm, "N m")
+    w = check_positive("window_s", window_s, "s")
     revs = _reversals(tt, rr)
     out = np.empty(revs.size)
     stuck_in_windows(tt, yy, rr, revs, revs.size, b, w, out)
@@ -649,7 +627,7 @@ def peak_abs_around_reversals(t: Any, x: Any, ref: Any, half_window_s: float) ->
         of Fig. 14).
     """
     tt, _, (xx, rr) = _traces(t, x=x, ref=ref)
-    h = _check_positive("half_window_s", half_window_s, "s")
+    h = check_positive("half_window_s", half_window_s, "s")
     revs = _reversals(tt, rr)
     out = np.empty(revs.size)
     peaks_in_windows(tt, xx, revs, revs.size, h, h, out)
@@ -710,8 +688,8 @@ def step_metrics(
     ``100 exp(-pi zeta / sqrt(1 - zeta^2))`` %.
     """
     tt, dt, (yy,) = _traces(t, y=y)
-    ts = _check_real("t_step", t_step)
-    yf = _check_real("final_value", final_value)
+    ts = check_finite("t_step", t_step)
+    yf = check_finite("final_value", final_value)
     after = tt >= ts - _EDGE_SLACK * dt
     if int(np.count_nonzero(after)) < 2 or ts < tt[0] - _EDGE_SLACK * dt:
         raise ParameterError(
@@ -722,20 +700,20 @@ def step_metrics(
         k0 = int(np.flatnonzero(tt <= ts + _EDGE_SLACK * dt)[-1])
         y0 = float(yy[k0])
     else:
-        y0 = _check_real("initial_value", initial_value)
+        y0 = check_finite("initial_value", initial_value)
     step = yf - y0
     if step == 0.0:
         raise ParameterError(
             f"final_value ({yf!r}) must differ from initial_value ({y0!r}): no step"
         )
-    band = _check_positive("settling_band", settling_band, "(fraction of the step)")
+    band = check_positive("settling_band", settling_band, "(fraction of the step)")
 
     i0 = int(np.flatnonzero(after)[0])
     span = float(tt[-1] - tt[i0])
     w = (
         0.1 * span
         if steady_window_s is None
-        else _check_positive("steady_window_s", steady_window_s, "s")
+        else check_positive("steady_window_s", steady_window_s, "s")
     )
     out = np.empty(4)
     step_into(tt, yy, i0, ts, y0, yf, band, w, out)

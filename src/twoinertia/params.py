@@ -31,6 +31,7 @@ from typing import Any
 from twoinertia import limits
 from twoinertia._files import atomic_write
 from twoinertia.errors import ParameterError
+from twoinertia.units import split_quantity, to_unit
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -136,15 +137,16 @@ def check_nonnegative(name: str, value: Any, unit: str = "") -> float:
 
 
 # field -> (SI unit, {accepted unit spelling: factor to SI}, positive-only?)
-_UNITS: dict[str, tuple[str, dict[str, float], bool]] = {
-    "J_M": ("kg m^2", {"kg m^2": 1.0, "kgm^2": 1.0, "kg*m^2": 1.0, "g cm^2": 1e-7}, True),
-    "J_L": ("kg m^2", {"kg m^2": 1.0, "kgm^2": 1.0, "kg*m^2": 1.0, "g cm^2": 1e-7}, True),
-    "D_M": ("N m s/rad", {"N m s/rad": 1.0, "Nms/rad": 1.0, "N*m*s/rad": 1.0}, False),
-    "D_L": ("N m s/rad", {"N m s/rad": 1.0, "Nms/rad": 1.0, "N*m*s/rad": 1.0}, False),
-    "K": ("N m/rad", {"N m/rad": 1.0, "Nm/rad": 1.0, "N*m/rad": 1.0}, True),
-    "eps": ("rad", {"rad": 1.0, "mrad": 1e-3, "deg": math.pi / 180.0, "urad": 1e-6}, False),
-    "c_contact": ("N m s/rad", {"N m s/rad": 1.0, "Nms/rad": 1.0, "N*m*s/rad": 1.0}, False),
+_UNITS: dict[str, tuple[str, bool]] = {
+    "J_M": ("kg m^2", True),
+    "J_L": ("kg m^2", True),
+    "D_M": ("N m s/rad", False),
+    "D_L": ("N m s/rad", False),
+    "K": ("N m/rad", True),
+    "eps": ("rad", False),
+    "c_contact": ("N m s/rad", False),
 }
+"""Field -> its SI unit (a key of `twoinertia.units.UNITS`) and whether it must be > 0."""
 
 
 @dataclass(frozen=True)
@@ -189,7 +191,7 @@ class PlantParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            unit, _, positive = _UNITS[f.name]
+            unit, positive = _UNITS[f.name]
             check = check_positive if positive else check_nonnegative
             object.__setattr__(self, f.name, check(f.name, getattr(self, f.name), unit))
         limits.check_representable(self)
@@ -225,22 +227,9 @@ class PlantParams:
 
 
 def _parse_value(key: str, raw: Any) -> float:
-    unit, accepted, _ = _UNITS[key]
+    unit = _UNITS[key][0]
     if isinstance(raw, str):
-        parts = raw.strip().split(None, 1)
-        try:
-            number = float(parts[0])
-        except (ValueError, IndexError):
-            raise ParameterError(
-                f'{key}: cannot read a number from {raw!r}; write e.g. 1.0 or "1.0 {unit}"'
-            ) from None
-        given = parts[1].strip() if len(parts) > 1 else unit
-        if given not in accepted:
-            raise ParameterError(
-                f"{key}: unit {given!r} is not a unit of {key}; "
-                f"use {unit!r} or one of {sorted(accepted)}"
-            )
-        return number * accepted[given]
+        return to_unit(key, *split_quantity(key, raw, unit), unit)
     return _as_float(key, raw)
 
 

@@ -86,7 +86,7 @@ def _toml(tmp_path: Path, text: str) -> Path:
         ("K_P = 1.0", "K_P = 1.0 is derived"),
         ("[torque_pi]\nK_i = 3.0", "torque_pi.K_i = 3.0 is derived"),
         ("[torque_pi]\nK_d = 3.0", "unknown key(s) ['K_d'] in torque_pi"),
-        ('[nominal]\neps = "6 parsecs"', "unit 'parsecs' is not a unit of eps"),
+        ('[nominal]\neps = "6 parsecs"', "eps: unit 'parsecs' is not a unit of"),
         ("[nominal]\nJ_M = -1.0", "J_M must be > 0"),
         ('[velocity]\nmethod = "kalman"', "velocity must be one of"),
         ("[velocity]\ncutoff = 5.0", "unknown key(s) ['cutoff'] in [velocity]"),

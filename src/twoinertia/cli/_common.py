@@ -26,6 +26,7 @@ __all__ = [
     "add_params",
     "atomic_open",
     "nonnegative_int",
+    "positive_int",
     "output_dir",
     "output_file",
     "plant_params",
@@ -142,6 +143,16 @@ def plant_params(path: str | None, *, dt: float | None = None) -> PlantParams:
     return params
 
 
+def _int_at_least(text: str, lowest: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= {lowest}, got {text!r}") from None
+    if value < lowest:
+        raise argparse.ArgumentTypeError(f"expected an integer >= {lowest}, got {value}")
+    return value
+
+
 def nonnegative_int(text: str) -> int:
     """argparse type: an integer >= 0 (a random seed).
 
@@ -150,13 +161,18 @@ def nonnegative_int(text: str) -> int:
     text : str
         The option's value.
     """
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
-    return value
+    return _int_at_least(text, 0)
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1 (a count).
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+    """
+    return _int_at_least(text, 1)
 
 
 def output_file(path: str, option: str, suffix: str) -> Path:

@@ -8,19 +8,9 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from twoinertia.cli._common import add_command, add_json, output_dir, print_json
+from twoinertia.cli._common import add_command, add_json, output_dir, positive_int, print_json
 
 __all__ = ["register"]
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
-    return value
 
 
 def run_sweep(args: argparse.Namespace) -> int:
@@ -153,14 +143,14 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--workers",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help="workers of the local cluster (default: one per core)",
     )
     p.add_argument("--resume", action="store_true", help="finish the sweep already in DIR")
     p.add_argument(
         "--max-runs",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help="run an evenly spread subset of N runs (a quick look)",
     )

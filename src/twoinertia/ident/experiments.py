@@ -39,7 +39,7 @@ import numpy as np
 import scipy.signal
 from numpy.typing import NDArray
 
-from twoinertia.engine import VelocityPI, n_steps, simulate_plant
+from twoinertia.engine import Trace, VelocityPI, n_steps, simulate_plant
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
 from twoinertia.sensors import SensorConfig, quantize_angles
 
@@ -51,6 +51,18 @@ EXCITATIONS = ("multisine", "chirp")
 FRF_LOOP_HZ = 3.0
 # Velocity-loop bandwidth of the backlash experiment, on the motor inertia alone [Hz].
 BACKLASH_LOOP_HZ = 30.0
+
+
+def _logged(tr: Trace, encoder_bits: int | None) -> dict[str, NDArray[np.float64]]:
+    """What the bench logs of a run: the applied torque and the encoders' angles."""
+    return {
+        "t": tr.t,
+        "tau_M": tr.T_M.copy(),
+        "theta_M": quantize_angles(tr.theta_M, encoder_bits),
+        "theta_L": quantize_angles(tr.theta_L, encoder_bits),
+        "T_s": tr.T_s.copy(),
+        "T_Lm": tr.T_Lm.copy(),
+    }
 
 
 def excitation_signal(
@@ -224,14 +236,7 @@ def frf_experiment(
                 f" min T_s {float(np.min(tr.T_s)):.3g} N m): raise preload_Nm ({preload_Nm})"
                 f" or lower amplitude_Nm ({amplitude_Nm})"
             )
-    return {
-        "t": tr.t,
-        "tau_M": tr.T_M.copy(),
-        "theta_M": quantize_angles(tr.theta_M, encoder_bits),
-        "theta_L": quantize_angles(tr.theta_L, encoder_bits),
-        "T_s": tr.T_s.copy(),
-        "T_Lm": tr.T_Lm.copy(),
-    }
+    return _logged(tr, encoder_bits)
 
 
 def triangle_velocity(t: NDArray[np.float64], speed: float, period: float) -> NDArray[np.float64]:
@@ -308,12 +313,4 @@ def backlash_experiment(
     # Start in contact on the flank the first acceleration pushes against.
     x0 = (params.eps, 0.0, 0.0, 0.0)
     tr = simulate_plant(params, ctrl, duration, dt, x0=x0, sensors=sensors)
-    return {
-        "t": tr.t,
-        "tau_M": tr.T_M.copy(),
-        "theta_M": quantize_angles(tr.theta_M, encoder_bits),
-        "theta_L": quantize_angles(tr.theta_L, encoder_bits),
-        "T_s": tr.T_s.copy(),
-        "T_Lm": tr.T_Lm.copy(),
-        "omega_ref": w_ref,
-    }
+    return {**_logged(tr, encoder_bits), "omega_ref": w_ref}

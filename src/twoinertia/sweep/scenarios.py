@@ -72,7 +72,7 @@ class Knob:
     name : str
         Its name in a spec.
     unit : str
-        Unit of bare numbers (a key of `twoinertia.sweep.spec.UNITS`).
+        Unit of bare numbers (a key of `twoinertia.units.UNITS`).
     group : {'plant', 'nominal', 'design', 'signal', 'seed', 'setting'}
         What it changes.
     kind : {'float', 'int', 'choice', 'bool'}

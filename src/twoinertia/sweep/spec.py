@@ -46,26 +46,15 @@ from pathlib import Path
 from typing import Any
 
 from twoinertia.errors import ParameterError
+from twoinertia.units import split_quantity, to_unit
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Axis", "SweepSpec", "UNITS", "load_spec", "parse_quantity", "spec_from_mapping"]
+__all__ = ["Axis", "SweepSpec", "load_spec", "parse_quantity", "spec_from_mapping"]
 
-UNITS: dict[str, dict[str, float]] = {
-    "rad": {"rad": 1.0, "mrad": 1e-3, "urad": 1e-6, "deg": math.pi / 180.0},
-    "Hz": {"Hz": 1.0, "kHz": 1e3},
-    "N m": {"N m": 1.0, "Nm": 1.0, "mN m": 1e-3},
-    "s": {"s": 1.0, "ms": 1e-3},
-    "kg m^2": {"kg m^2": 1.0, "kgm^2": 1.0, "g cm^2": 1e-7},
-    "N m s/rad": {"N m s/rad": 1.0, "Nms/rad": 1.0},
-    "N m/rad": {"N m/rad": 1.0, "Nm/rad": 1.0},
-    "1/rad": {"1/rad": 1.0},
-    "": {"": 1.0},
-}
-"""Unit of a parameter -> the spellings accepted for it and their factor to that unit."""
 
 _TOP_KEYS = (
     "name",
@@ -100,7 +89,7 @@ def parse_quantity(
     raw : number or str
         The value as written.
     unit : str
-        The parameter's unit (a key of `UNITS`).
+        The parameter's unit (a key of `twoinertia.units.UNITS`).
     default : callable, optional
         Returns the parameter's default; called for ``"%"`` values only.
 
@@ -109,30 +98,16 @@ def parse_quantity(
     float
         The value in ``unit``.
     """
-    spellings = UNITS[unit]
     if isinstance(raw, bool) or not isinstance(raw, (int, float, str)):
         raise ParameterError(f'{where}: {raw!r} is not a number; write e.g. 1.0 or "1.0 {unit}"')
     if isinstance(raw, str):
-        parts = raw.strip().split(None, 1)
-        try:
-            number = float(parts[0])
-        except (ValueError, IndexError):
-            raise ParameterError(
-                f'{where}: cannot read a number from {raw!r}; write e.g. 1.0 or "1.0 {unit}"'
-            ) from None
-        given = parts[1].strip() if len(parts) > 1 else unit
+        number, given = split_quantity(where, raw, unit)
         if given == "%":
             if default is None:
                 raise ParameterError(f"{where}: {raw!r} is relative but there is no default")
             value = default() * (1.0 + number / 100.0)
-        elif given in spellings:
-            value = number * spellings[given]
         else:
-            shown = ", ".join(repr(s) for s in spellings if s) or "no unit"
-            raise ParameterError(
-                f"{where}: unit {given!r} is not a unit of this parameter [{unit or '-'}]; "
-                f"use {shown} or %"
-            )
+            value = to_unit(where, number, given, unit, also="%")
     else:
         value = float(raw)
     if not math.isfinite(value):
