@@ -38,6 +38,20 @@ are handled, any number of times (up to `MAX_EVENTS_PER_STEP`).
 
 All compiled kernels take the plant table ``tab`` (built by `plant_table`) as an
 argument, so numba's on-disk cache (``cache=True``) serves every parameter set.
+
+The table (for a port to another language)
+-------------------------------------------
+``tab`` has one row per location (`LOC_FREE_IN` .. `LOC_FREE_OUT_NEG`: the
+mode plus the guards watched in it), each self-contained so that a step reads
+one contiguous row. A row holds rows on ``z`` (7 contiguous coefficients
+each), then scalars, at the column offsets ``_C_*`` below: ``Phi`` (4 rows,
+the mode's ``exp(M h)``); per guard ``j < 2`` four rows (its value and time
+derivative at the end of the step as rows on the *start* ``z``, its
+derivative and value at the start); ``M`` (4 rows, ``dx/dt = M z``); the next
+location per guard, the mode, the number of active guards (inactive guard rows
+are ``g == 1``, which never fire), ``eps, K, c_contact, h, n_sub, dt`` and the
+Taylor order. Until release 0.x the table was one (70, 7) array with a row
+block per quantity; the numbers in it are the same.
 """
 
 from __future__ import annotations
@@ -66,7 +80,7 @@ __all__ = [
     "joint_torque",
 ]
 
-# Dynamic modes (rows of the dynamics tables).
+# Dynamic modes.
 FREE, POS, NEG = 0, 1, 2
 # Locations: mode plus which guards are watched.
 LOC_FREE_IN, LOC_POS, LOC_NEG, LOC_FREE_OUT_POS, LOC_FREE_OUT_NEG = 0, 1, 2, 3, 4
@@ -76,20 +90,27 @@ TAYLOR_ORDER = 20  # upper bound; the table picks the order its rho*h needs
 MAX_EVENTS_PER_STEP = 200
 _RHO_H_MAX = 0.5
 
-# Row layout of the plant table (columns: the 7 entries of z).
-_ROW_PHI = 0  # 3 modes x 4 rows: x(h) = Phi z
-_ROW_M = 12  # 3 modes x 4 rows: dx/dt = M z
-_ROW_G = 24  # 5 locations x 2 guards: g = G z >= 0
-_ROW_GD = 34  # 5 locations x 2 guards: dg/dt = Gd z
-_ROW_MISC = 44  # [eps, K, c_contact, h, n_sub, dt, linear]
-_ROW_NEXT = 45  # 2 rows: next location when guard j fires, per location
-_ROW_MODE = 47  # mode of each location
-_ROW_NG = 48  # number of active guards of each location
-_ROW_ORDER = 49  # [Taylor order used on the slow path]
-_ROW_GPHI = 50  # 5 x 2: guard at the end of the step as a row on the start z: G [Phi z; u; 1]
-_ROW_GDPHI = 60  # 5 x 2: the same for the guard's derivative
-_N_ROWS = 70
+# Layout of the plant table: one row per location, self-contained, so that a
+# step reads one contiguous row ``tab[loc]``. It holds rows on
+# ``z = [x, T_M, T_ext, 1]`` (7 coefficients each, contiguous) and scalars:
 _NZ = 7
+_C_PHI = 0  # 4 rows: x(h) = Phi z of the location's mode (h = dt / n_sub)
+# Per guard j < 2, 4 rows at _C_GUARD + _NZ (4 j + k), k one of:
+_C_GUARD = _C_PHI + 4 * _NZ
+_K_G1 = 0  # the guard at the end of the step, G [Phi z; u; 1]
+_K_D1 = 1  # its time derivative at the end, Gd [Phi z; u; 1]
+_K_D0 = 2  # its time derivative at the start, Gd z
+_K_G0 = 3  # the guard at the start, G z (its T_M, T_ext coefficients are 0)
+_C_GUARD_1 = _C_GUARD + 4 * _NZ  # (guard 1)
+_C_M = _C_GUARD + 8 * _NZ  # 4 rows: dx/dt = M z of the location's mode
+_C_NEXT = _C_M + 4 * _NZ  # 2: next location when guard 0 / 1 fires
+_C_MODE = _C_NEXT + 2  # the location's dynamic mode
+_C_NG = _C_MODE + 1  # number of active guards
+_C_EPS, _C_K, _C_C = _C_NG + 1, _C_NG + 2, _C_NG + 3  # eps, K, c_contact
+_C_H, _C_NSUB, _C_DT = _C_NG + 4, _C_NG + 5, _C_NG + 6  # substep h, n_sub, dt
+_C_ORDER = _C_NG + 7  # Taylor order used on the slow path
+_N_COLS = _C_ORDER + 1
+_N_LOC = 5  # rows: LOC_FREE_IN, LOC_POS, LOC_NEG, LOC_FREE_OUT_POS, LOC_FREE_OUT_NEG
 _NT = TAYLOR_ORDER + 1
 # State array: [theta_M, theta_L, omega_M, omega_L, location, scratch...]; the
 # scratch holds the Taylor vectors (NT x 4) and two guard polynomials (NT each).
@@ -134,8 +155,8 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (48, 7)
-        Opaque table (layout private to this module).
+    ndarray, shape (5, 123)
+        One row per location (layout in the module docstring; private).
     """
     dt = check_positive("dt", dt, "s")
     A, B = mode_matrices(params)
@@ -147,13 +168,13 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
             f"would need {n_sub} substeps); choose dt < {1000 * _RHO_H_MAX / rho:.3g} ms"
         )
     h = dt / n_sub
-    tab = np.zeros((_N_ROWS, _NZ))
+    Phi, Mz = np.zeros((3, 4, _NZ)), np.zeros((3, 4, _NZ))
     for m in (FREE, POS, NEG):
         M = np.zeros((_NZ, _NZ))
         M[:4, :4] = A[m]
         M[:4, 4:] = B[m]
-        tab[_ROW_PHI + 4 * m : _ROW_PHI + 4 * m + 4] = scipy.linalg.expm(M * h)[:4]
-        tab[_ROW_M + 4 * m : _ROW_M + 4 * m + 4] = M[:4]
+        Phi[m] = scipy.linalg.expm(M * h)[:4]
+        Mz[m] = M[:4]
 
     K, eps, c = params.K, params.eps, params.c_contact
     linear = eps == 0.0 and c == 0.0
@@ -176,31 +197,34 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
             (np.array([-1, 1, 0, 0, 0, 0, -eps]), LOC_FREE_IN),
         ),
     }
-    for loc, pair in guards.items():
-        mode = _MODE_OF_LOC[loc]
-        M = np.zeros((_NZ, _NZ))
-        M[:4] = tab[_ROW_M + 4 * mode : _ROW_M + 4 * mode + 4]
-        for j, (g, nxt) in enumerate(pair):
-            g = never if linear else np.asarray(g, dtype=float)
-            tab[_ROW_G + 2 * loc + j] = g
-            tab[_ROW_GD + 2 * loc + j] = g @ M
-            # Rows on the start state giving the end-of-step values directly, so the
-            # fast path's guard checks do not wait for the propagated state.
-            Phi = tab[_ROW_PHI + 4 * mode : _ROW_PHI + 4 * mode + 4]
-            for row, base in ((_ROW_GPHI, g), (_ROW_GDPHI, g @ M)):
-                end = base[:4] @ Phi
-                end[4:] += base[4:]
-                tab[row + 2 * loc + j] = end
-            tab[_ROW_NEXT + j, loc] = nxt
-        tab[_ROW_MODE, loc] = POS if linear else mode
-        tab[_ROW_NG, loc] = 0 if linear else sum(g is not never for g, _ in pair)
-    tab[_ROW_MISC, :] = [eps, K, c, h, n_sub, dt, 1.0 if linear else 0.0]
     # Smallest order whose Taylor remainder (rho h)^(N+1)/(N+1)! is below 1e-18.
     order, remainder = 1, (rho * h) ** 2 / 2.0
     while remainder > 1e-18 and order < TAYLOR_ORDER:
         order += 1
         remainder *= rho * h / (order + 1)
-    tab[_ROW_ORDER, 0] = order
+    tab = np.zeros((_N_LOC, _N_COLS))
+    for loc, pair in guards.items():
+        mode = POS if linear else _MODE_OF_LOC[loc]
+        M = np.zeros((_NZ, _NZ))
+        M[:4] = Mz[mode]
+        guard_rows = np.zeros((2, 4, _NZ))
+        for j, (g, nxt) in enumerate(pair):
+            g = never if linear else np.asarray(g, dtype=float)
+            guard_rows[j, _K_G0] = g
+            guard_rows[j, _K_D0] = g @ M
+            # Rows on the start state giving the end-of-step values directly, so the
+            # fast path's guard checks do not wait for the propagated state.
+            for k, base in ((_K_G1, g), (_K_D1, g @ M)):
+                end = base[:4] @ Phi[mode]
+                end[4:] += base[4:]
+                guard_rows[j, k] = end
+            tab[loc, _C_NEXT + j] = nxt
+        tab[loc, _C_PHI:_C_GUARD] = Phi[mode].ravel()
+        tab[loc, _C_GUARD:_C_M] = guard_rows.ravel()
+        tab[loc, _C_M : _C_M + 4 * _NZ] = Mz[mode].ravel()
+        tab[loc, _C_MODE] = mode
+        tab[loc, _C_NG] = 0 if linear else sum(g is not never for g, _ in pair)
+        tab[loc, _C_EPS : _C_ORDER + 1] = [eps, K, c, h, n_sub, dt, order]
     tab.flags.writeable = False
     return tab
 
@@ -245,10 +269,11 @@ def initial_state(
 @kernel_inline
 def joint_torque(tab: np.ndarray, xs: np.ndarray) -> float:
     """Shaft torque ``T_s`` [N m] of the plant state ``xs`` (mode-consistent)."""
-    mode = int(tab[_ROW_MODE, int(xs[4])])
+    row = tab[int(xs[4])]
+    mode = int(row[_C_MODE])
     if mode == FREE:
         return 0.0
-    eps, K, c = tab[_ROW_MISC, 0], tab[_ROW_MISC, 1], tab[_ROW_MISC, 2]
+    eps, K, c = row[_C_EPS], row[_C_K], row[_C_C]
     dth = xs[0] - xs[1]
     ddth = xs[2] - xs[3]
     off = -eps if mode == POS else eps
@@ -256,15 +281,16 @@ def joint_torque(tab: np.ndarray, xs: np.ndarray) -> float:
 
 
 @kernel_inline
-def _row_dot(tab, r, z0, z1, z2, z3, z4, z5):
+def _dot(row, o, z0, z1, z2, z3, z4, z5):
+    """``sum_j row[o + j] z_j`` with ``z_6 = 1``: a row of the table on ``z``."""
     return (
-        tab[r, 0] * z0
-        + tab[r, 1] * z1
-        + tab[r, 2] * z2
-        + tab[r, 3] * z3
-        + tab[r, 4] * z4
-        + tab[r, 5] * z5
-        + tab[r, 6]
+        row[o] * z0
+        + row[o + 1] * z1
+        + row[o + 2] * z2
+        + row[o + 3] * z3
+        + row[o + 4] * z4
+        + row[o + 5] * z5
+        + row[o + 6]
     )
 
 
@@ -360,31 +386,30 @@ def _advance_events(tab, xs, T_M, T_ext, h):
     """
     t_left = h
     events = 0
-    nt = int(tab[_ROW_ORDER, 0]) + 1
     while True:
-        loc = int(xs[4])
-        r = _ROW_M + 4 * int(tab[_ROW_MODE, loc])
+        row = tab[int(xs[4])]
+        nt = int(row[_C_ORDER]) + 1
         for i in range(4):
             xs[_W_S + i] = xs[i]
-            xs[_W_S + 4 + i] = _row_dot(tab, r + i, xs[0], xs[1], xs[2], xs[3], T_M, T_ext)
+            xs[_W_S + 4 + i] = _dot(row, _C_M + _NZ * i, xs[0], xs[1], xs[2], xs[3], T_M, T_ext)
         for n in range(2, nt):
             for i in range(4):
                 acc = 0.0
                 for j in range(4):
-                    acc += tab[r + i, j] * xs[_W_S + 4 * (n - 1) + j]
+                    acc += row[_C_M + _NZ * i + j] * xs[_W_S + 4 * (n - 1) + j]
                 xs[_W_S + 4 * n + i] = acc / n
         tau, j_ev = np.inf, -1
-        for j in range(int(tab[_ROW_NG, loc])):
-            rg = _ROW_G + 2 * loc + j
+        for j in range(int(row[_C_NG])):
+            g = _C_GUARD + _NZ * (4 * j + _K_G0)  # the guard's row on z
             for n in range(nt):
                 o = _W_S + 4 * n
                 xs[_W_G + n] = (
-                    tab[rg, 0] * xs[o]
-                    + tab[rg, 1] * xs[o + 1]
-                    + tab[rg, 2] * xs[o + 2]
-                    + tab[rg, 3] * xs[o + 3]
+                    row[g] * xs[o]
+                    + row[g + 1] * xs[o + 1]
+                    + row[g + 2] * xs[o + 2]
+                    + row[g + 3] * xs[o + 3]
                 )
-            xs[_W_G] += tab[rg, 6]
+            xs[_W_G] += row[g + 6]
             for n in range(nt - 1):
                 xs[_W_DG + n] = (n + 1) * xs[_W_G + n + 1]
             xs[_W_DG + nt - 1] = 0.0
@@ -399,7 +424,7 @@ def _advance_events(tab, xs, T_M, T_ext, h):
             xs[i] = acc
         if j_ev < 0:
             return events
-        xs[4] = tab[_ROW_NEXT + j_ev, loc]
+        xs[4] = row[_C_NEXT + j_ev]
         events += 1
         t_left -= tau
         if events > MAX_EVENTS_PER_STEP:
@@ -408,37 +433,57 @@ def _advance_events(tab, xs, T_M, T_ext, h):
             return events
 
 
+@kernel
+def _guard_safe(g0, g1, d0, d1, h):
+    """Whether a guard surely stays >= 0 over the step, so the fast path may be taken.
+
+    ``g0, g1`` are its values at the start and the end of the step, ``d0, d1``
+    its time derivatives there.
+    """
+    if g1 < 0.0:
+        return False
+    if d1 <= 0.0:  # no minimum can lie inside: g is falling at the end
+        return True
+    if d0 < 0.0:
+        # The guard has a minimum inside the step. The cubic Hermite
+        # interpolant of g bounds it to O((rho h)^4); only a minimum that
+        # comes close to zero is resolved exactly on the slow path.
+        bound = 0.01 * (abs(g0) + abs(g1)) + 0.05 * (abs(d0) + abs(d1)) * h
+        return _hermite_min(g0, g1, d0 * h, d1 * h) > bound
+    return True
+
+
 @kernel_inline
 def _advance_interval(tab, xs, T_M, T_ext, h):
-    loc = int(xs[4])
-    r = _ROW_PHI + 4 * int(tab[_ROW_MODE, loc])
+    row = tab[int(xs[4])]
     a0, a1, a2, a3 = xs[0], xs[1], xs[2], xs[3]
-    b0 = _row_dot(tab, r, a0, a1, a2, a3, T_M, T_ext)
-    b1 = _row_dot(tab, r + 1, a0, a1, a2, a3, T_M, T_ext)
-    b2 = _row_dot(tab, r + 2, a0, a1, a2, a3, T_M, T_ext)
-    b3 = _row_dot(tab, r + 3, a0, a1, a2, a3, T_M, T_ext)
+    b0 = _dot(row, _C_PHI + 0 * _NZ, a0, a1, a2, a3, T_M, T_ext)
+    b1 = _dot(row, _C_PHI + 1 * _NZ, a0, a1, a2, a3, T_M, T_ext)
+    b2 = _dot(row, _C_PHI + 2 * _NZ, a0, a1, a2, a3, T_M, T_ext)
+    b3 = _dot(row, _C_PHI + 3 * _NZ, a0, a1, a2, a3, T_M, T_ext)
+    # Only the active guards are evaluated (inactive ones never fire). The
+    # common case is decided without a branch per guard: every guard ends
+    # >= 0 with no minimum inside the step (falling at the end, or rising
+    # from the start); otherwise the minimum is bounded by `_guard_safe`.
+    n_guards = int(row[_C_NG])
     safe = True
-    for j in range(int(tab[_ROW_NG, loc])):
-        i = 2 * loc + j
-        g1 = _row_dot(tab, _ROW_GPHI + i, a0, a1, a2, a3, T_M, T_ext)
-        if g1 < 0.0:
-            safe = False
-            break
-        d1 = _row_dot(tab, _ROW_GDPHI + i, a0, a1, a2, a3, T_M, T_ext)
-        if d1 <= 0.0:  # no minimum can lie inside: g is falling at the end
-            continue
-        d0 = _row_dot(tab, _ROW_GD + i, a0, a1, a2, a3, T_M, T_ext)
-        if d0 < 0.0:
-            # The guard has a minimum inside the step. The cubic Hermite
-            # interpolant of g bounds it to O((rho h)^4); only a minimum that
-            # comes close to zero is resolved exactly on the slow path.
-            g0 = _row_dot(tab, _ROW_G + i, a0, a1, a2, a3, T_M, T_ext)
-            if (
-                _hermite_min(g0, g1, d0 * h, d1 * h)
-                <= 0.01 * (abs(g0) + abs(g1)) + 0.05 * (abs(d0) + abs(d1)) * h
-            ):
-                safe = False
-                break
+    if n_guards > 0:
+        g1a = _dot(row, _C_GUARD + _NZ * _K_G1, a0, a1, a2, a3, T_M, T_ext)
+        d1a = _dot(row, _C_GUARD + _NZ * _K_D1, a0, a1, a2, a3, T_M, T_ext)
+        d0a = _dot(row, _C_GUARD + _NZ * _K_D0, a0, a1, a2, a3, T_M, T_ext)
+        safe = (g1a >= 0.0) & ((d1a <= 0.0) | (d0a >= 0.0))
+        g1b, d1b, d0b = 1.0, 0.0, 0.0
+        if n_guards > 1:
+            g1b = _dot(row, _C_GUARD_1 + _NZ * _K_G1, a0, a1, a2, a3, T_M, T_ext)
+            d1b = _dot(row, _C_GUARD_1 + _NZ * _K_D1, a0, a1, a2, a3, T_M, T_ext)
+            d0b = _dot(row, _C_GUARD_1 + _NZ * _K_D0, a0, a1, a2, a3, T_M, T_ext)
+            safe = safe & (g1b >= 0.0) & ((d1b <= 0.0) | (d0b >= 0.0))
+        if not safe:
+            g0a = _dot(row, _C_GUARD + _NZ * _K_G0, a0, a1, a2, a3, T_M, T_ext)
+            safe = _guard_safe(g0a, g1a, d0a, d1a, h)
+            if safe and n_guards > 1:
+                g0b = _dot(row, _C_GUARD_1 + _NZ * _K_G0, a0, a1, a2, a3, T_M, T_ext)
+                safe = _guard_safe(g0b, g1b, d0b, d1b, h)
     if safe:
         xs[0], xs[1], xs[2], xs[3] = b0, b1, b2, b3
         return 0
@@ -492,8 +537,11 @@ def plant_advance(tab: np.ndarray, xs: np.ndarray, T_M: float, T_ext: float) -> 
         Number of mode switches located in the period, or -1 if more than
         `MAX_EVENTS_PER_STEP` occurred in one substep (a Zeno-like chatter).
     """
-    h = tab[_ROW_MISC, 3]
-    n_sub = int(tab[_ROW_MISC, 4])
+    row = tab[0]
+    h = row[_C_H]
+    n_sub = int(row[_C_NSUB])
+    if n_sub == 1:
+        return _advance_interval(tab, xs, T_M, T_ext, h)
     total = 0
     for _ in range(n_sub):
         ev = _advance_interval(tab, xs, T_M, T_ext, h)
