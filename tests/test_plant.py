@@ -5,7 +5,10 @@ plant, and the independent event-located solve_ivp reference
 (`twoinertia.reference`) for the backlash plant. Invariants: energy of the
 undamped plant through impacts, the power balance of the damped plant, the
 contact law (never pulls, zero in the gap), and the rest state in the middle of
-the dead zone. Properties (hypothesis): the dead zone and the encoder quantizer.
+the dead zone. Properties (hypothesis): the dead zone and the encoder quantizer. The event
+locator's kernels are checked against roots placed exactly (a factor
+``(r - t)`` written into the polynomial) and against a dense scan refined by
+scipy's brentq.
 """
 
 from __future__ import annotations
@@ -23,9 +26,14 @@ from twoinertia.compensation import dead_zone
 from twoinertia.engine import TorqueInput, Trace, VelocityPI, simulate_plant
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.plant import (
+    _W_DG,
+    _W_G,
     LOC_FREE_IN,
     LOC_POS,
     POS,
+    STATE_SIZE,
+    _first_crossing,
+    _root,
     initial_state,
     mode_matrices,
     plant_advance,
@@ -339,6 +347,98 @@ def test_initial_state_locations_and_validation() -> None:
         initial_state(p, (0.0, math.nan, 0.0, 0.0))
     with pytest.raises(ParameterError, match="dt"):
         plant_table(p, 100.0)
+
+
+# --------------------------------------------------------------------------- event location
+
+# Degree 12, as the slow path uses for BENCH-A (rho h = 0.22); h = 0.5 ms.
+NT_EVENT, T_EVENT = 13, 5e-4
+# Newton stops at |step| <= 1e-15 of the interval end; the polynomial's
+# rounding (13 terms, coefficients of one sign order) moves its zero by a few
+# 1e-16 T: 1e-13 T leaves a wide margin and is still far below what a located
+# event needs (the plant's states change by ~1e-13 relative over it).
+ATOL_ROOT = 1e-13 * T_EVENT
+
+
+def _poly_coefficients(rng: np.random.Generator, r: float, sign: float) -> np.ndarray:
+    """sign (r - t) q(t) with q > 0 on [0, T] (q = 1 + small random terms in t / T)."""
+    q = np.zeros(NT_EVENT - 1)
+    q[0] = 1.0
+    q[1:] = rng.uniform(-0.4, 0.4, NT_EVENT - 2) / np.arange(1, NT_EVENT - 1) ** 2
+    q /= T_EVENT ** np.arange(NT_EVENT - 1)
+    return sign * np.convolve([r, -1.0], q)  # ascending powers of t
+
+
+def test_root_finder_locates_a_placed_root() -> None:
+    """_root on [0, T] with an exact factor (r - t): found to ATOL_ROOT, both sign conventions."""
+    rng = np.random.default_rng(20240611)
+    for case in range(400):
+        sign = 1.0 if case % 2 == 0 else -1.0
+        r = rng.uniform(0.02, 0.98) * T_EVENT
+        w = np.zeros(STATE_SIZE)
+        w[:NT_EVENT] = rng.uniform(0.5, 20.0) * _poly_coefficients(rng, r, sign)
+        v_lo, v_hi = w[0], np.polynomial.polynomial.polyval(T_EVENT, w[:NT_EVENT])
+        t = _root(w, 0, 0.0, T_EVENT, NT_EVENT, v_lo, v_hi, sign)
+        assert abs(t - r) <= ATOL_ROOT, (case, t, r)
+
+
+def _first_negative(a: np.ndarray, T: float) -> float:
+    """Earliest t in [0, T] with sum a_n t^n < 0: a dense scan refined by brentq, or inf."""
+    t = np.linspace(0.0, T, 20_001)
+    g = np.polynomial.polynomial.polyval(t, a)
+    neg = np.flatnonzero(g < 0.0)
+    if neg.size == 0:
+        return math.inf
+    i = int(neg[0])
+    if i == 0:
+        return 0.0
+    return brentq(lambda x: np.polynomial.polynomial.polyval(x, a), t[i - 1], t[i], xtol=1e-20)
+
+
+def test_first_crossing_equals_a_dense_scan() -> None:
+    """_first_crossing on guards with one extremum in the step (as rho h <= 0.5 gives).
+
+    The guards are quadratics a + b t + c t^2 plus small higher terms: far from
+    zero (the bound's shortcut), crossing once, dipping below zero and back
+    (the first root counts), starting on the boundary moving in or out. The
+    reference is a dense scan (20001 points) refined by brentq; cases whose
+    extremum comes within 1e-6 of zero are skipped (a dip that narrow could
+    fall between the scan points of the reference).
+    """
+    rng = np.random.default_rng(20240612)
+    kinds = ("far", "cross", "dip", "boundary")
+    seen = {"inf": 0, "root": 0}
+    for case in range(800):
+        kind = kinds[case % len(kinds)]
+        u = rng.uniform(-1.0, 1.0, 3)
+        a = np.zeros(NT_EVENT)
+        if kind == "far":
+            a[:3] = 3.0 + u[0], u[1], u[2]
+        elif kind == "cross":
+            a[:3] = 0.5 + 0.5 * u[0], -2.0 + u[1], u[2]
+        elif kind == "dip":
+            a[:3] = 0.2 + 0.1 * u[0], -2.0 + 0.5 * u[1], 3.0 + u[2]
+        else:
+            a[:3] = 0.0, u[1], 2.0 * u[2]
+        a[3:] = 0.05 * rng.uniform(-1.0, 1.0, NT_EVENT - 3) / np.arange(3, NT_EVENT) ** 2
+        a /= T_EVENT ** np.arange(NT_EVENT)  # the features fall inside [0, T]
+        tc = np.linspace(0.0, T_EVENT, 20_001)
+        gmin = np.polynomial.polynomial.polyval(tc, a).min()
+        if kind != "boundary" and abs(gmin) < 1e-6:
+            continue
+        w = np.zeros(STATE_SIZE)
+        w[_W_G : _W_G + NT_EVENT] = a
+        w[_W_DG : _W_DG + NT_EVENT - 1] = np.arange(1, NT_EVENT) * a[1:]
+        t = _first_crossing(w, T_EVENT, NT_EVENT)
+        ref = _first_negative(a, T_EVENT)
+        if math.isinf(ref):
+            assert math.isinf(t), (case, kind, t)
+            seen["inf"] += 1
+        else:
+            assert abs(t - ref) <= ATOL_ROOT, (case, kind, t, ref)
+            seen["root"] += 1
+    # Both outcomes are exercised, most cases are kept.
+    assert min(seen.values()) >= 100 and sum(seen.values()) >= 600, seen
 
 
 # --------------------------------------------------------------------------- properties

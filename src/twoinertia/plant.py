@@ -31,9 +31,10 @@ guard (a linear function of ``z`` that must stay >= 0 in the current location)
 may cross zero, the step is redone on the slow path: the degree-`TAYLOR_ORDER`
 Taylor polynomial of ``exp(M_m t) z`` (remainder below 1e-18 relative: every
 substep has ``rho(M_m) h <= 0.5`` and the order is chosen for it) gives the
-guard as a polynomial in ``t``, the first
-crossing is located by safeguarded Newton, the state is switched and the rest of
-the step is propagated the same way. Separation and re-contact inside one sample
+guard as a polynomial in ``t``; unless a lower bound of that polynomial stays
+positive over the step, a scan brackets the first crossing and safeguarded
+Newton (from the secant point) locates it, the state is switched and the rest
+of the step is propagated the same way. Separation and re-contact inside one sample
 are handled, any number of times (up to `MAX_EVENTS_PER_STEP`).
 
 All compiled kernels take the plant table ``tab`` (built by `plant_table`) as an
@@ -306,43 +307,32 @@ def _poly(p, o, t, nt):
 
 
 @kernel
-def _root(p, o, lo, hi, nt):
-    """Root of the polynomial at p[o:] on [lo, hi], where p(lo) >= 0 > p(hi).
+def _root(p, o, lo, hi, nt, v_lo, v_hi, s):
+    """Root of the polynomial at p[o:] on [lo, hi], where s p(lo) >= 0 > s p(hi) (s = +-1).
 
-    Safeguarded Newton (bisection when Newton leaves the bracket).
+    ``v_lo, v_hi`` are its values at lo and hi. Safeguarded Newton from the
+    secant point (bisection when Newton leaves the bracket).
     """
-    t = 0.5 * (lo + hi)
+    t = lo + (hi - lo) * (v_lo / (v_lo - v_hi))
+    if not (lo < t < hi):
+        t = 0.5 * (lo + hi)
     for _ in range(200):
         v, d = _poly(p, o, t, nt)
-        if v >= 0.0:
+        if s * v >= 0.0:
             lo = t
         else:
             hi = t
         if hi - lo <= 4e-16 * hi:
             break
         tn = t - v / d if d != 0.0 else 0.5 * (lo + hi)
+        if abs(tn - t) <= 1e-15 * hi:
+            # Converged. Tested before the bracket: a step onto an end of the
+            # bracket (v == 0 exactly, say) is convergence, not a reason to bisect.
+            return min(max(tn, lo), hi)
         if not (lo < tn < hi):
             tn = 0.5 * (lo + hi)
-        elif abs(tn - t) <= 1e-15 * hi:
-            return tn
         t = tn
     return hi
-
-
-@kernel
-def _root_of_derivative(p, o, lo, hi, nt):
-    """A zero inside (lo, hi) of the polynomial at p[o:], which changes sign there."""
-    vlo, _ = _poly(p, o, lo, nt)
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        vm, _ = _poly(p, o, mid, nt)
-        if (vm >= 0.0) == (vlo >= 0.0):
-            lo, vlo = mid, vm
-        else:
-            hi = mid
-        if hi - lo <= 4e-16 * hi:
-            break
-    return 0.5 * (lo + hi)
 
 
 @kernel
@@ -357,6 +347,17 @@ def _first_crossing(w, T, nt):
         w[_W_G] = 0.0
     if w[_W_G] == 0.0 and w[_W_G + 1] < 0.0:
         return 0.0
+    # No crossing if a lower bound stays positive on (0, T]: with
+    # g(t) = sum_n a_n t^n and S = sum_{n >= 2} |a_n| T^n, the concave
+    # a_0 + a_1 t - S t^2 / T^2 <= g(t) is positive there if it is at T
+    # (a_0 >= 0). The margin covers the rounding of every evaluation below,
+    # so the scan would find no crossing either.
+    S = abs(w[_W_G + nt - 1])
+    for n in range(nt - 2, 1, -1):
+        S = S * T + abs(w[_W_G + n])
+    S *= T * T
+    if w[_W_G] + w[_W_G + 1] * T - S > 1e-12 * (w[_W_G] + abs(w[_W_G + 1]) * T + S):
+        return np.inf
     # Scan a few points (far more than the <= 1 extremum per substep that
     # rho h <= 0.5 allows), then resolve the first sign change exactly.
     n_s = 4
@@ -365,17 +366,55 @@ def _first_crossing(w, T, nt):
         ti = T * i / n_s
         gi, di = _poly(w, _W_G, ti, nt)
         if gi < 0.0:
-            lo = t_prev
+            lo, g_lo = t_prev, g_prev
             if g_prev == 0.0 and d_prev > 0.0:
-                lo = _root_of_derivative(w, _W_DG, t_prev, ti, nt)
-            return _root(w, _W_G, lo, ti, nt)
+                # Starts on the boundary moving in, then leaves: bracket from its maximum.
+                lo = _root(w, _W_DG, t_prev, ti, nt, d_prev, di, 1.0)
+                g_lo, _ = _poly(w, _W_G, lo, nt)
+            return _root(w, _W_G, lo, ti, nt, g_lo, gi, 1.0)
         if d_prev < 0.0 and di > 0.0:
-            tm = _root_of_derivative(w, _W_DG, t_prev, ti, nt)
+            tm = _root(w, _W_DG, t_prev, ti, nt, d_prev, di, -1.0)
             gm, _ = _poly(w, _W_G, tm, nt)
             if gm < 0.0:
-                return _root(w, _W_G, t_prev, tm, nt)
+                return _root(w, _W_G, t_prev, tm, nt, g_prev, gm, 1.0)
         t_prev, g_prev, d_prev = ti, gi, di
     return np.inf
+
+
+@kernel_inline
+def _taylor(row, xs, T_M, T_ext, nt):
+    """Taylor vectors ``s_n = M^n z / n!`` (n < nt) of the location's mode, into ``xs``.
+
+    ``s_n[i]`` goes to ``xs[_W_S + 4 n + i]``: ``s_0 = x``, ``s_1 = M z``,
+    then ``s_n = (M_x s_{n-1}) / n`` with ``M_x`` the state columns of ``M``
+    (kept in registers across the recursion).
+    """
+    m = _C_M
+    z0, z1, z2, z3 = xs[0], xs[1], xs[2], xs[3]
+    xs[_W_S], xs[_W_S + 1], xs[_W_S + 2], xs[_W_S + 3] = z0, z1, z2, z3
+    s0 = _dot(row, m, z0, z1, z2, z3, T_M, T_ext)
+    s1 = _dot(row, m + _NZ, z0, z1, z2, z3, T_M, T_ext)
+    s2 = _dot(row, m + 2 * _NZ, z0, z1, z2, z3, T_M, T_ext)
+    s3 = _dot(row, m + 3 * _NZ, z0, z1, z2, z3, T_M, T_ext)
+    a00, a01, a02, a03 = row[m], row[m + 1], row[m + 2], row[m + 3]
+    m += _NZ
+    a10, a11, a12, a13 = row[m], row[m + 1], row[m + 2], row[m + 3]
+    m += _NZ
+    a20, a21, a22, a23 = row[m], row[m + 1], row[m + 2], row[m + 3]
+    m += _NZ
+    a30, a31, a32, a33 = row[m], row[m + 1], row[m + 2], row[m + 3]
+    o = _W_S + 4
+    for n in range(2, nt):
+        xs[o], xs[o + 1], xs[o + 2], xs[o + 3] = s0, s1, s2, s3
+        o += 4
+        r = 1.0 / n
+        s0, s1, s2, s3 = (
+            (a00 * s0 + a01 * s1 + a02 * s2 + a03 * s3) * r,
+            (a10 * s0 + a11 * s1 + a12 * s2 + a13 * s3) * r,
+            (a20 * s0 + a21 * s1 + a22 * s2 + a23 * s3) * r,
+            (a30 * s0 + a31 * s1 + a32 * s2 + a33 * s3) * r,
+        )
+    xs[o], xs[o + 1], xs[o + 2], xs[o + 3] = s0, s1, s2, s3
 
 
 @kernel
@@ -389,15 +428,7 @@ def _advance_events(tab, xs, T_M, T_ext, h):
     while True:
         row = tab[int(xs[4])]
         nt = int(row[_C_ORDER]) + 1
-        for i in range(4):
-            xs[_W_S + i] = xs[i]
-            xs[_W_S + 4 + i] = _dot(row, _C_M + _NZ * i, xs[0], xs[1], xs[2], xs[3], T_M, T_ext)
-        for n in range(2, nt):
-            for i in range(4):
-                acc = 0.0
-                for j in range(4):
-                    acc += row[_C_M + _NZ * i + j] * xs[_W_S + 4 * (n - 1) + j]
-                xs[_W_S + 4 * n + i] = acc / n
+        _taylor(row, xs, T_M, T_ext, nt)
         tau, j_ev = np.inf, -1
         for j in range(int(row[_C_NG])):
             g = _C_GUARD + _NZ * (4 * j + _K_G0)  # the guard's row on z
