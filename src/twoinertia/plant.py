@@ -44,15 +44,19 @@ The table (for a port to another language)
 -------------------------------------------
 ``tab`` has one row per location (`LOC_FREE_IN` .. `LOC_FREE_OUT_NEG`: the
 mode plus the guards watched in it), each self-contained so that a step reads
-one contiguous row. A row holds rows on ``z`` (7 contiguous coefficients
-each), then scalars, at the column offsets ``_C_*`` below: ``Phi`` (4 rows,
-the mode's ``exp(M h)``); per guard ``j < 2`` four rows (its value and time
-derivative at the end of the step as rows on the *start* ``z``, its
-derivative and value at the start); ``M`` (4 rows, ``dx/dt = M z``); the next
-location per guard, the mode, the number of active guards (inactive guard rows
-are ``g == 1``, which never fire), ``eps, K, c_contact, h, n_sub, dt`` and the
-Taylor order. Until release 0.x the table was one (70, 7) array with a row
-block per quantity; the numbers in it are the same.
+one contiguous row; the column offsets are the ``_C_*`` constants. A row holds
+rows on ``z`` (7 contiguous coefficients each): ``Phi`` (4 rows, the mode's
+``exp(M h)``), the relative acceleration ``d(omega_M - omega_L)/dt`` at the
+start and at the end of a step (both on the start ``z``), ``M`` (4 rows,
+``dx/dt = M z``); then scalars: the next location per guard, the mode, the
+number of active guards, each guard's ``(alpha, beta, gamma)`` in
+``g = alpha dtheta + beta domega + gamma >= 0`` (an inactive guard is
+``(0, 0, 1)``, never firing), whether some ``beta != 0``, ``eps, K, c_contact,
+h, n_sub, dt`` and the Taylor order. Every guard of the backlash plant is such
+a function of ``dtheta = theta_M - theta_L`` and ``domega = omega_M - omega_L``,
+so the fast path checks it on the propagated state with a few flops. (Up to
+commit ad19e8c the table was one (70, 7) array with a row block per quantity
+and each guard a row on ``z``.)
 """
 
 from __future__ import annotations
@@ -91,25 +95,23 @@ TAYLOR_ORDER = 20  # upper bound; the table picks the order its rho*h needs
 MAX_EVENTS_PER_STEP = 200
 _RHO_H_MAX = 0.5
 
-# Layout of the plant table: one row per location, self-contained, so that a
-# step reads one contiguous row ``tab[loc]``. It holds rows on
-# ``z = [x, T_M, T_ext, 1]`` (7 coefficients each, contiguous) and scalars:
+# Columns of a row ``tab[loc]`` of the plant table (see the module docstring):
+# rows on ``z = [x, T_M, T_ext, 1]`` (7 contiguous coefficients each), then scalars.
 _NZ = 7
 _C_PHI = 0  # 4 rows: x(h) = Phi z of the location's mode (h = dt / n_sub)
-# Per guard j < 2, 4 rows at _C_GUARD + _NZ (4 j + k), k one of:
-_C_GUARD = _C_PHI + 4 * _NZ
-_K_G1 = 0  # the guard at the end of the step, G [Phi z; u; 1]
-_K_D1 = 1  # its time derivative at the end, Gd [Phi z; u; 1]
-_K_D0 = 2  # its time derivative at the start, Gd z
-_K_G0 = 3  # the guard at the start, G z (its T_M, T_ext coefficients are 0)
-_C_GUARD_1 = _C_GUARD + 4 * _NZ  # (guard 1)
-_C_M = _C_GUARD + 8 * _NZ  # 4 rows: dx/dt = M z of the location's mode
+_C_DW = _C_PHI + 4 * _NZ  # row: d(omega_M - omega_L)/dt at the start of the step
+_C_DW1 = _C_DW + _NZ  # row: the same at the end of the step, on the start z
+_C_M = _C_DW1 + _NZ  # 4 rows: dx/dt = M z of the location's mode
 _C_NEXT = _C_M + 4 * _NZ  # 2: next location when guard 0 / 1 fires
 _C_MODE = _C_NEXT + 2  # the location's dynamic mode
 _C_NG = _C_MODE + 1  # number of active guards
-_C_EPS, _C_K, _C_C = _C_NG + 1, _C_NG + 2, _C_NG + 3  # eps, K, c_contact
-_C_H, _C_NSUB, _C_DT = _C_NG + 4, _C_NG + 5, _C_NG + 6  # substep h, n_sub, dt
-_C_ORDER = _C_NG + 7  # Taylor order used on the slow path
+# Guard j (< 2) is g = alpha dtheta + beta domega + gamma >= 0 (dtheta =
+# theta_M - theta_L, domega = omega_M - omega_L): 3 scalars each.
+_C_GUARD = _C_NG + 1
+_C_DAMPED = _C_GUARD + 6  # 1 if some guard has beta != 0 (the _C_DW rows are needed)
+_C_EPS, _C_K, _C_C = _C_DAMPED + 1, _C_DAMPED + 2, _C_DAMPED + 3  # eps, K, c_contact
+_C_H, _C_NSUB, _C_DT = _C_DAMPED + 4, _C_DAMPED + 5, _C_DAMPED + 6  # substep h, n_sub, dt
+_C_ORDER = _C_DAMPED + 7  # Taylor order used on the slow path
 _N_COLS = _C_ORDER + 1
 _N_LOC = 5  # rows: LOC_FREE_IN, LOC_POS, LOC_NEG, LOC_FREE_OUT_POS, LOC_FREE_OUT_NEG
 _NT = TAYLOR_ORDER + 1
@@ -156,7 +158,7 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (5, 123)
+    ndarray, shape (5, 88)
         One row per location (layout in the module docstring; private).
     """
     dt = check_positive("dt", dt, "s")
@@ -179,24 +181,16 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
 
     K, eps, c = params.K, params.eps, params.c_contact
     linear = eps == 0.0 and c == 0.0
-    never = np.array([0, 0, 0, 0, 0, 0, 1.0])  # g == 1: a guard that cannot fire
+    never = (0.0, 0.0, 1.0)  # g == 1: a guard that cannot fire
     free_in = LOC_FREE_OUT_POS if c > 0.0 else LOC_FREE_IN
     free_in_neg = LOC_FREE_OUT_NEG if c > 0.0 else LOC_FREE_IN
+    # (alpha, beta, gamma) of g = alpha dtheta + beta domega + gamma, next location.
     guards = {
-        LOC_FREE_IN: (
-            (np.array([-1, 1, 0, 0, 0, 0, eps]), LOC_POS),
-            (np.array([1, -1, 0, 0, 0, 0, eps]), LOC_NEG),
-        ),
-        LOC_POS: ((np.array([K, -K, c, -c, 0, 0, -K * eps]), free_in), (never, LOC_POS)),
-        LOC_NEG: ((np.array([-K, K, -c, c, 0, 0, -K * eps]), free_in_neg), (never, LOC_NEG)),
-        LOC_FREE_OUT_POS: (
-            (np.array([-K, K, -c, c, 0, 0, K * eps]), LOC_POS),
-            (np.array([1, -1, 0, 0, 0, 0, -eps]), LOC_FREE_IN),
-        ),
-        LOC_FREE_OUT_NEG: (
-            (np.array([K, -K, c, -c, 0, 0, K * eps]), LOC_NEG),
-            (np.array([-1, 1, 0, 0, 0, 0, -eps]), LOC_FREE_IN),
-        ),
+        LOC_FREE_IN: (((-1.0, 0.0, eps), LOC_POS), ((1.0, 0.0, eps), LOC_NEG)),
+        LOC_POS: (((K, c, -K * eps), free_in), (never, LOC_POS)),
+        LOC_NEG: (((-K, -c, -K * eps), free_in_neg), (never, LOC_NEG)),
+        LOC_FREE_OUT_POS: (((-K, -c, K * eps), LOC_POS), ((1.0, 0.0, -eps), LOC_FREE_IN)),
+        LOC_FREE_OUT_NEG: (((K, c, K * eps), LOC_NEG), ((-1.0, 0.0, -eps), LOC_FREE_IN)),
     }
     # Smallest order whose Taylor remainder (rho h)^(N+1)/(N+1)! is below 1e-18.
     order, remainder = 1, (rho * h) ** 2 / 2.0
@@ -206,25 +200,19 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
     tab = np.zeros((_N_LOC, _N_COLS))
     for loc, pair in guards.items():
         mode = POS if linear else _MODE_OF_LOC[loc]
-        M = np.zeros((_NZ, _NZ))
-        M[:4] = Mz[mode]
-        guard_rows = np.zeros((2, 4, _NZ))
-        for j, (g, nxt) in enumerate(pair):
-            g = never if linear else np.asarray(g, dtype=float)
-            guard_rows[j, _K_G0] = g
-            guard_rows[j, _K_D0] = g @ M
-            # Rows on the start state giving the end-of-step values directly, so the
-            # fast path's guard checks do not wait for the propagated state.
-            for k, base in ((_K_G1, g), (_K_D1, g @ M)):
-                end = base[:4] @ Phi[mode]
-                end[4:] += base[4:]
-                guard_rows[j, k] = end
-            tab[loc, _C_NEXT + j] = nxt
-        tab[loc, _C_PHI:_C_GUARD] = Phi[mode].ravel()
-        tab[loc, _C_GUARD:_C_M] = guard_rows.ravel()
+        dw = Mz[mode][2] - Mz[mode][3]  # relative acceleration, a row on z
+        dw1 = dw[:4] @ Phi[mode]  # ... at the end of the step, on the start z
+        dw1[4:] += dw[4:]
+        tab[loc, _C_PHI:_C_DW] = Phi[mode].ravel()
+        tab[loc, _C_DW:_C_DW1] = dw
+        tab[loc, _C_DW1:_C_M] = dw1
         tab[loc, _C_M : _C_M + 4 * _NZ] = Mz[mode].ravel()
+        for j, (g, nxt) in enumerate(pair):
+            tab[loc, _C_GUARD + 3 * j : _C_GUARD + 3 * j + 3] = never if linear else g
+            tab[loc, _C_NEXT + j] = nxt
         tab[loc, _C_MODE] = mode
         tab[loc, _C_NG] = 0 if linear else sum(g is not never for g, _ in pair)
+        tab[loc, _C_DAMPED] = 0 if linear else c != 0.0
         tab[loc, _C_EPS : _C_ORDER + 1] = [eps, K, c, h, n_sub, dt, order]
     tab.flags.writeable = False
     return tab
@@ -431,16 +419,11 @@ def _advance_events(tab, xs, T_M, T_ext, h):
         _taylor(row, xs, T_M, T_ext, nt)
         tau, j_ev = np.inf, -1
         for j in range(int(row[_C_NG])):
-            g = _C_GUARD + _NZ * (4 * j + _K_G0)  # the guard's row on z
+            al, be = row[_C_GUARD + 3 * j], row[_C_GUARD + 3 * j + 1]
             for n in range(nt):
                 o = _W_S + 4 * n
-                xs[_W_G + n] = (
-                    row[g] * xs[o]
-                    + row[g + 1] * xs[o + 1]
-                    + row[g + 2] * xs[o + 2]
-                    + row[g + 3] * xs[o + 3]
-                )
-            xs[_W_G] += row[g + 6]
+                xs[_W_G + n] = al * (xs[o] - xs[o + 1]) + be * (xs[o + 2] - xs[o + 3])
+            xs[_W_G] += row[_C_GUARD + 3 * j + 2]
             for n in range(nt - 1):
                 xs[_W_DG + n] = (n + 1) * xs[_W_G + n + 1]
             xs[_W_DG + nt - 1] = 0.0
@@ -488,32 +471,39 @@ def _guard_safe(g0, g1, d0, d1, h):
 def _advance_interval(tab, xs, T_M, T_ext, h):
     row = tab[int(xs[4])]
     a0, a1, a2, a3 = xs[0], xs[1], xs[2], xs[3]
-    b0 = _dot(row, _C_PHI + 0 * _NZ, a0, a1, a2, a3, T_M, T_ext)
-    b1 = _dot(row, _C_PHI + 1 * _NZ, a0, a1, a2, a3, T_M, T_ext)
+    b0 = _dot(row, _C_PHI, a0, a1, a2, a3, T_M, T_ext)
+    b1 = _dot(row, _C_PHI + _NZ, a0, a1, a2, a3, T_M, T_ext)
     b2 = _dot(row, _C_PHI + 2 * _NZ, a0, a1, a2, a3, T_M, T_ext)
     b3 = _dot(row, _C_PHI + 3 * _NZ, a0, a1, a2, a3, T_M, T_ext)
-    # Only the active guards are evaluated (inactive ones never fire). The
-    # common case is decided without a branch per guard: every guard ends
-    # >= 0 with no minimum inside the step (falling at the end, or rising
-    # from the start); otherwise the minimum is bounded by `_guard_safe`.
+    # A guard g = alpha dtheta + beta domega + gamma is evaluated on the start
+    # state (r0, v0) and the propagated one (r1, v1); its slope is
+    # alpha domega + beta q, q = d(domega)/dt (two table rows, needed only
+    # with contact damping). Only the active guards are evaluated (inactive
+    # ones never fire). The common case is decided without a branch per
+    # guard: every guard ends >= 0 with no minimum inside the step (falling
+    # at the end, or rising from the start); otherwise the minimum is bounded
+    # by `_guard_safe`.
     n_guards = int(row[_C_NG])
     safe = True
     if n_guards > 0:
-        g1a = _dot(row, _C_GUARD + _NZ * _K_G1, a0, a1, a2, a3, T_M, T_ext)
-        d1a = _dot(row, _C_GUARD + _NZ * _K_D1, a0, a1, a2, a3, T_M, T_ext)
-        d0a = _dot(row, _C_GUARD + _NZ * _K_D0, a0, a1, a2, a3, T_M, T_ext)
+        r0, v0, r1, v1 = a0 - a1, a2 - a3, b0 - b1, b2 - b3
+        q0 = q1 = 0.0
+        if row[_C_DAMPED] != 0.0:
+            q0 = _dot(row, _C_DW, a0, a1, a2, a3, T_M, T_ext)
+            q1 = _dot(row, _C_DW1, a0, a1, a2, a3, T_M, T_ext)
+        al, be, ga = row[_C_GUARD], row[_C_GUARD + 1], row[_C_GUARD + 2]
+        g1a, d1a, d0a = al * r1 + be * v1 + ga, al * v1 + be * q1, al * v0 + be * q0
         safe = (g1a >= 0.0) & ((d1a <= 0.0) | (d0a >= 0.0))
         g1b, d1b, d0b = 1.0, 0.0, 0.0
         if n_guards > 1:
-            g1b = _dot(row, _C_GUARD_1 + _NZ * _K_G1, a0, a1, a2, a3, T_M, T_ext)
-            d1b = _dot(row, _C_GUARD_1 + _NZ * _K_D1, a0, a1, a2, a3, T_M, T_ext)
-            d0b = _dot(row, _C_GUARD_1 + _NZ * _K_D0, a0, a1, a2, a3, T_M, T_ext)
+            al, be, ga = row[_C_GUARD + 3], row[_C_GUARD + 4], row[_C_GUARD + 5]
+            g1b, d1b, d0b = al * r1 + be * v1 + ga, al * v1 + be * q1, al * v0 + be * q0
             safe = safe & (g1b >= 0.0) & ((d1b <= 0.0) | (d0b >= 0.0))
         if not safe:
-            g0a = _dot(row, _C_GUARD + _NZ * _K_G0, a0, a1, a2, a3, T_M, T_ext)
+            g0a = row[_C_GUARD] * r0 + row[_C_GUARD + 1] * v0 + row[_C_GUARD + 2]
             safe = _guard_safe(g0a, g1a, d0a, d1a, h)
             if safe and n_guards > 1:
-                g0b = _dot(row, _C_GUARD_1 + _NZ * _K_G0, a0, a1, a2, a3, T_M, T_ext)
+                g0b = row[_C_GUARD + 3] * r0 + row[_C_GUARD + 4] * v0 + row[_C_GUARD + 5]
                 safe = _guard_safe(g0b, g1b, d0b, d1b, h)
     if safe:
         xs[0], xs[1], xs[2], xs[3] = b0, b1, b2, b3
