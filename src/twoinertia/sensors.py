@@ -117,6 +117,14 @@ def sense(coef: np.ndarray, state: np.ndarray, xs: np.ndarray, y: np.ndarray) ->
     """
     q = coef[0]
     mode = int(coef[1])
+    if mode == VEL_IDEAL and q == 0.0:
+        # Ideal sensing, the default: a copy. Tested first so that the
+        # quantizer's divisions are not computed (and then discarded) per sample.
+        y[0] = xs[0]
+        y[1] = xs[1]
+        y[2] = xs[2]
+        y[3] = xs[3]
+        return
     th_M = quantize(xs[0], q)
     th_L = quantize(xs[1], q)
     y[0] = th_M
