@@ -10,6 +10,7 @@ documented in `twoinertia.plant`.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -43,6 +44,7 @@ __all__ = [
 _COLS = ("theta_M", "theta_L", "omega_M", "omega_L", "T_s", "T_M", "T_Lm", "d_L")
 N_LOG = len(_COLS)
 OK, BAD_INPUT, ZENO, BAD_STATE = 0, 1, 2, 3
+_IDEAL = SensorConfig()  # the default (frozen: one instance serves every run)
 
 
 class Measurement(NamedTuple):
@@ -97,11 +99,12 @@ class Trace:
     def from_log(
         cls, log: np.ndarray, dt: float, events: int, extra: dict[str, np.ndarray] | None = None
     ) -> Trace:
-        """Build from the compiled log array of shape (8, n) (rows become the arrays)."""
-        n = log.shape[1]
+        """Build from the compiled log array of shape (8, n) (rows become the arrays).
+
+        ``t`` is read-only: one array is shared by the traces of equal length and ``dt``.
+        """
         cols = {name: log[i] for i, name in enumerate(_COLS)}
-        t = np.arange(n, dtype=float)
-        t *= dt
+        t = _sample_times(log.shape[1], dt)
         return cls(t=t, dt=dt, events=events, extra=extra or {}, **cols)
 
     @property
@@ -115,6 +118,16 @@ class Trace:
         d.update({name: getattr(self, name) for name in _COLS})
         d.update(self.extra)
         return d
+
+
+@functools.lru_cache(maxsize=64)
+def _sample_times(n: int, dt: float) -> np.ndarray:
+    """``t_k = k dt``, k < n [s] (cached and read-only: building it took 4 us per run,
+    5 % of a compiled BENCH-A run)."""
+    t = np.arange(n, dtype=float)
+    t *= dt
+    t.flags.writeable = False
+    return t
 
 
 def n_steps(duration: float, dt: float) -> int:
@@ -235,7 +248,7 @@ def _setup(
     if not isinstance(params, PlantParams):
         raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
     n = n_steps(duration, dt)
-    sensors = sensors or SensorConfig()
+    sensors = sensors or _IDEAL
     return (
         n,
         plant_table(params, dt),
