@@ -48,15 +48,16 @@ one contiguous row; the column offsets are the ``_C_*`` constants. A row holds
 rows on ``z`` (7 contiguous coefficients each): ``Phi`` (4 rows, the mode's
 ``exp(M h)``), the relative acceleration ``d(omega_M - omega_L)/dt`` at the
 start and at the end of a step (both on the start ``z``), ``M`` (4 rows,
-``dx/dt = M z``); then scalars: the next location per guard, the mode, the
-number of active guards, each guard's ``(alpha, beta, gamma)`` in
+``dx/dt = M z``); then scalars: the next location per guard, the number of
+active guards, each guard's ``(alpha, beta, gamma)`` in
 ``g = alpha dtheta + beta domega + gamma >= 0`` (an inactive guard is
-``(0, 0, 1)``, never firing), whether some ``beta != 0``, ``eps, K, c_contact,
-h, n_sub, dt`` and the Taylor order. Every guard of the backlash plant is such
-a function of ``dtheta = theta_M - theta_L`` and ``domega = omega_M - omega_L``,
-so the fast path checks it on the propagated state with a few flops. (Up to
-commit ad19e8c the table was one (70, 7) array with a row block per quantity
-and each guard a row on ``z``.)
+``(0, 0, 1)``, never firing), whether some ``beta != 0``, the shaft torque
+``T_s`` of the location's mode in the same form (zero in the gap), the
+substep ``h``, ``n_sub`` and the Taylor order. Every guard of the backlash
+plant is such a function of ``dtheta = theta_M - theta_L`` and
+``domega = omega_M - omega_L``, so the fast path checks it on the propagated
+state with a few flops. (Up to commit ad19e8c the table was one (70, 7) array
+with a row block per quantity and each guard a row on ``z``.)
 """
 
 from __future__ import annotations
@@ -103,15 +104,14 @@ _C_DW = _C_PHI + 4 * _NZ  # row: d(omega_M - omega_L)/dt at the start of the ste
 _C_DW1 = _C_DW + _NZ  # row: the same at the end of the step, on the start z
 _C_M = _C_DW1 + _NZ  # 4 rows: dx/dt = M z of the location's mode
 _C_NEXT = _C_M + 4 * _NZ  # 2: next location when guard 0 / 1 fires
-_C_MODE = _C_NEXT + 2  # the location's dynamic mode
-_C_NG = _C_MODE + 1  # number of active guards
+_C_NG = _C_NEXT + 2  # number of active guards
 # Guard j (< 2) is g = alpha dtheta + beta domega + gamma >= 0 (dtheta =
 # theta_M - theta_L, domega = omega_M - omega_L): 3 scalars each.
 _C_GUARD = _C_NG + 1
 _C_DAMPED = _C_GUARD + 6  # 1 if some guard has beta != 0 (the _C_DW rows are needed)
-_C_EPS, _C_K, _C_C = _C_DAMPED + 1, _C_DAMPED + 2, _C_DAMPED + 3  # eps, K, c_contact
-_C_H, _C_NSUB, _C_DT = _C_DAMPED + 4, _C_DAMPED + 5, _C_DAMPED + 6  # substep h, n_sub, dt
-_C_ORDER = _C_DAMPED + 7  # Taylor order used on the slow path
+_C_TS = _C_DAMPED + 1  # 3: T_s = alpha dtheta + beta domega + gamma in the location's mode
+_C_H, _C_NSUB = _C_TS + 3, _C_TS + 4  # substep h = dt / n_sub, n_sub
+_C_ORDER = _C_TS + 5  # Taylor order used on the slow path
 _N_COLS = _C_ORDER + 1
 _N_LOC = 5  # rows: LOC_FREE_IN, LOC_POS, LOC_NEG, LOC_FREE_OUT_POS, LOC_FREE_OUT_NEG
 _NT = TAYLOR_ORDER + 1
@@ -158,7 +158,7 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (5, 88)
+    ndarray, shape (5, 86)
         One row per location (layout in the module docstring; private).
     """
     dt = check_positive("dt", dt, "s")
@@ -210,10 +210,11 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
         for j, (g, nxt) in enumerate(pair):
             tab[loc, _C_GUARD + 3 * j : _C_GUARD + 3 * j + 3] = never if linear else g
             tab[loc, _C_NEXT + j] = nxt
-        tab[loc, _C_MODE] = mode
+        offset = {FREE: 0.0, POS: -K * eps, NEG: K * eps}[mode]
+        tab[loc, _C_TS : _C_TS + 3] = (0.0, 0.0, 0.0) if mode == FREE else (K, c, offset)
         tab[loc, _C_NG] = 0 if linear else sum(g is not never for g, _ in pair)
         tab[loc, _C_DAMPED] = 0 if linear else c != 0.0
-        tab[loc, _C_EPS : _C_ORDER + 1] = [eps, K, c, h, n_sub, dt, order]
+        tab[loc, _C_H : _C_ORDER + 1] = [h, n_sub, order]
     tab.flags.writeable = False
     return tab
 
@@ -259,14 +260,7 @@ def initial_state(
 def joint_torque(tab: np.ndarray, xs: np.ndarray) -> float:
     """Shaft torque ``T_s`` [N m] of the plant state ``xs`` (mode-consistent)."""
     row = tab[int(xs[4])]
-    mode = int(row[_C_MODE])
-    if mode == FREE:
-        return 0.0
-    eps, K, c = row[_C_EPS], row[_C_K], row[_C_C]
-    dth = xs[0] - xs[1]
-    ddth = xs[2] - xs[3]
-    off = -eps if mode == POS else eps
-    return K * (dth + off) + c * ddth
+    return row[_C_TS] * (xs[0] - xs[1]) + row[_C_TS + 1] * (xs[2] - xs[3]) + row[_C_TS + 2]
 
 
 @kernel_inline
