@@ -1,15 +1,13 @@
 """The Fig. 7 controller in closed loop on the exact plant."""
 
-import math
-
 import numpy as np
 import pytest
 
-from twoinertia import PlantParams, SensorConfig
+from twoinertia import PlantParams
 from twoinertia.analysis import loop_report
 from twoinertia.blocks import LowPass1
-from twoinertia.controller import ControllerDesign
-from twoinertia.design import MAX_MS, design_controller
+from twoinertia.controller import ControllerDesign, controller_step
+from twoinertia.design import design_controller, evaluate_design
 from twoinertia.engine import LoadServo, simulate
 from twoinertia.errors import DesignError
 from twoinertia.params import ParameterError
@@ -28,14 +26,6 @@ def design():
 
 def _step(n, t0=0.05):
     return LowPass1(50.0, DT).simulate(np.where(np.arange(n) * DT >= t0, 1.0, 0.0))
-
-
-def test_torque_pi_design_puts_the_continuous_poles_where_asked(design):
-    pi = design.torque_pi
-    K = design.nominal.K
-    w = 2 * math.pi * design.f_torque_Hz
-    poles = np.roots([1.0, K * pi["K_p"], K * pi["K_i"]])  # s^2 + K Kp s + K Ki
-    np.testing.assert_allclose(poles, [-w, -w], rtol=1e-6)
 
 
 @pytest.mark.parametrize("plant", [LINEAR, P0], ids=["linear", "backlash"])
@@ -87,26 +77,55 @@ def test_torque_limit_respected_without_windup_overshoot(design):
 
 
 def test_bad_designs_rejected_with_the_block_named():
-    with pytest.raises(DesignError, match="f_torque_Hz"):
-        design_controller(P0, f_vel_Hz=100.0, f_torque_Hz=150.0)
+    with pytest.raises(DesignError, match="torque"):
+        design_controller(P0, f_vel_Hz=50.0, f_torque_Hz=150.0)
     with pytest.raises(ParameterError, match="f_rfob_Hz"):
         ControllerDesign(f_rfob_Hz=2000.0)
     with pytest.raises(ParameterError, match="compensation"):
         ControllerDesign(compensation="magic")
 
 
-def test_default_design_is_stable_with_the_stated_margin(design):
-    rep = loop_report(design, P0, delay=True)
-    assert rep.stable and rep.sensitivity_peak <= MAX_MS
+def test_default_design_is_stable_and_meets_its_criteria(design):
+    rep = loop_report(design, LINEAR, sensors=design.sensors())
+    assert rep.stable and evaluate_design(design).ok
 
 
 def test_realtime_step_reproduces_the_simulated_controller(design):
-    sensors = SensorConfig(velocity="pseudo", velocity_cutoff_Hz=500.0)
     n = 1000
     ref = _step(n)
-    tr = simulate(P0, design, ref, n * DT, servo=LoadServo(), sensors=sensors)
-    rt = RealTimeController(design, velocity="pseudo", velocity_cutoff_Hz=500.0)
+    tr = simulate(P0, design, ref, n * DT, servo=LoadServo(), sensors=design.sensors())
+    rt = RealTimeController(design)
     T = np.array([rt.step(tr.theta_M[k], tr.theta_L[k], ref[k], tr.T_Lm[k]) for k in range(n)])
-    np.testing.assert_allclose(T, tr.T_M, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(T, tr.extra["T_M_cmd"], rtol=0, atol=1e-12)
     rt.reset()
     assert rt.step(0.0, 0.0, 0.0) == 0.0
+
+
+@pytest.mark.parametrize("delay", [False, True], ids=["no-delay", "delay"])
+def test_observers_and_anti_windup_use_the_torque_applied_over_the_last_period(delay):
+    """Analytic one-step case: at rest, omega = 0, a saturating step reference.
+
+    The command u_k is applied over [t_k, t_k+1) without delay and over
+    [t_k+1, t_k+2) with it, so the torque that acted over the last period is
+    u_{k-1} or u_{k-2}. Reference: the RFOB block stepped alone with that input
+    sequence, and the PI block stepped with the saturation flags of the same
+    applied torques; the controller's T_s_hat and dw_fb must equal them exactly.
+    """
+    from twoinertia.controller import OUT
+
+    d = ControllerDesign(nominal=P0, f_vel_Hz=50.0, f_dob_Hz=50.0, T_max=0.05, delay=delay)
+    state = d.initial_state()
+    u, T_s_hat, dw_fb = [], [], []
+    for _ in range(8):
+        u.append(controller_step(d.coef, state, 0.0, 0.0, 1.0, 0.0))
+        T_s_hat.append(state[OUT["T_s_hat"]])
+        dw_fb.append(state[OUT["dw_fb"]])
+    lag = 2 if delay else 1
+    applied = [0.0] * lag + u[:-lag]
+    rfob, s = d.blocks["RFOB"], d.blocks["RFOB"].initial_state()
+    np.testing.assert_array_equal(T_s_hat, [rfob.step(s, a, 0.0) for a in applied])
+    sat = [0] * lag + [int(np.sign(v)) if abs(v) >= d.T_max else 0 for v in u[:-lag]]
+    pi, ps = d.blocks["PI"], d.blocks["PI"].initial_state()
+    expected = [pi.step(ps, 1.0 - th, f) for th, f in zip(T_s_hat, sat, strict=True)]
+    np.testing.assert_array_equal(dw_fb, expected)
+    assert all(abs(v) == d.T_max for v in u)  # every command saturates

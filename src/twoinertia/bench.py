@@ -8,11 +8,12 @@ bandwidth torque sensor" and "to avoid exceeding maximum motor torque"):
 
 * **Encoders** -- 20 bits per revolution on both sides (6.0 urad per count);
   the controller sees only the quantized angles.
-* **Velocities** -- computed from the quantized angles by the
-  pseudo-differential ``s/(tau s + 1)`` (Tustin) with cutoff
-  ``velocity_cutoff_Hz = 500 Hz``: 2.5 times the designed velocity-loop
-  bandwidth and half the Nyquist frequency. One encoder count per sample
-  (6 urad / 0.5 ms = 0.012 rad/s) is the velocity resolution.
+* **Velocities** -- computed from the quantized angles by the controller's
+  own estimator (`ControllerDesign.velocity`, by default the
+  pseudo-differential ``s/(tau s + 1)`` (Tustin) at
+  `twoinertia.sensors.DEFAULT_VELOCITY_CUTOFF_HZ`: 2.5 times the designed
+  velocity-loop bandwidth and half the Nyquist frequency). One encoder count
+  per sample (6 urad / 0.5 ms = 0.012 rad/s) is the velocity resolution.
 * **Computation delay** -- one sample: the motor torque computed at ``t_k`` is
   applied from ``t_{k+1}`` (`twoinertia.engine.simulate` ``delay=True``).
   `twoinertia.design.design_controller` is told about it (``delay=True``).
@@ -45,7 +46,6 @@ Noise is drawn from ``numpy.random.default_rng`` streams spawned from the
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field
 from dataclasses import replace as _replace
 from typing import Any
@@ -58,7 +58,7 @@ from twoinertia.engine import LoadServo, Trace, n_steps, simulate
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
 from twoinertia.sensors import SensorConfig
 
-__all__ = ["BenchConfig", "run_bench", "quantize_angle"]
+__all__ = ["BenchConfig", "BenchRun", "bench_run", "run_bench"]
 
 
 @dataclass(frozen=True)
@@ -69,9 +69,6 @@ class BenchConfig:
     ----------
     encoder_bits : int
         Encoder resolution on both sides [bits per revolution]. Paper: 20.
-    velocity_cutoff_Hz : float
-        Cutoff of the pseudo-differential giving the velocities from the
-        quantized angles [Hz].
     delay : bool
         One-sample computation delay.
     torque_sensor_cutoff_Hz : float
@@ -87,7 +84,6 @@ class BenchConfig:
     """
 
     encoder_bits: int = 20
-    velocity_cutoff_Hz: float = 500.0
     delay: bool = True
     torque_sensor_cutoff_Hz: float = 500.0
     torque_sensor_noise_Nm: float = 0.01
@@ -96,8 +92,7 @@ class BenchConfig:
     servo: LoadServo | None = field(default_factory=LoadServo)
 
     def __post_init__(self) -> None:
-        # SensorConfig validates the encoder and the velocity filter.
-        self.sensors()
+        SensorConfig(encoder_bits=self.encoder_bits)  # validates the encoder
         check_positive("torque_sensor_cutoff_Hz", self.torque_sensor_cutoff_Hz, "Hz")
         check_nonnegative("torque_sensor_noise_Nm", self.torque_sensor_noise_Nm, "N m")
         check_nonnegative("motor_torque_noise_Nm", self.motor_torque_noise_Nm, "N m")
@@ -108,18 +103,10 @@ class BenchConfig:
                 f"servo must be a LoadServo or None, got {type(self.servo).__name__}"
             )
 
-    def sensors(self) -> SensorConfig:
-        """What the controller measures: quantized angles, pseudo-differential velocities."""
-        return SensorConfig(
-            encoder_bits=self.encoder_bits,
-            velocity="pseudo",
-            velocity_cutoff_Hz=self.velocity_cutoff_Hz,
-        )
-
     @property
     def resolution(self) -> float:
         """Angle per encoder count [rad]."""
-        return self.sensors().resolution
+        return SensorConfig(encoder_bits=self.encoder_bits).resolution
 
     def replace(self, **changes: Any) -> BenchConfig:
         """A copy with ``changes`` (validated)."""
@@ -132,14 +119,70 @@ class BenchConfig:
         return d
 
 
-def quantize_angle(theta: Any, bits: int) -> np.ndarray:
-    """Encoder reading of ``theta`` [rad]: the nearest multiple of ``2 pi / 2**bits``."""
-    q = 2.0 * math.pi / 2.0**bits
-    return q * np.round(np.asarray(theta, dtype=float) / q)
-
-
 def _noise(rng: np.random.Generator, sigma: float, n: int) -> np.ndarray | None:
     return None if sigma == 0.0 else sigma * rng.standard_normal(n)
+
+
+@dataclass(frozen=True)
+class BenchRun:
+    """What one run on the bench hands the engine (`bench_run`).
+
+    Attributes
+    ----------
+    design : ControllerDesign
+        The design with the bench's torque limit ``min(design.T_max, config.T_max)``.
+    sensors : SensorConfig
+        The encoders and the design's own velocity estimator.
+    delay : bool
+        The computation delay.
+    servo : LoadServo or None
+        The load-side servo.
+    T_M_noise : ndarray or None
+        Motor-torque noise added to the applied torque [N m] (None: none).
+    sensor_rng : numpy.random.Generator
+        The stream of the torque sensor's noise.
+    """
+
+    design: ControllerDesign
+    sensors: SensorConfig
+    delay: bool
+    servo: LoadServo | None
+    T_M_noise: np.ndarray | None
+    sensor_rng: np.random.Generator
+
+
+def bench_run(design: ControllerDesign, config: BenchConfig, seed: int, n: int) -> BenchRun:
+    """The engine's inputs for ``n`` samples of ``design`` on the bench ``config``.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The controller.
+    config : BenchConfig
+        The bench.
+    seed : int
+        Seed of the motor-torque and torque-sensor noise (two spawned streams).
+    n : int
+        Number of samples.
+
+    Returns
+    -------
+    BenchRun
+    """
+    rng_motor, rng_sensor = (
+        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)
+    )
+    T_max = min(design.T_max, config.T_max)
+    if T_max != design.T_max:
+        design = design.replace(T_max=T_max)
+    return BenchRun(
+        design=design,
+        sensors=design.sensors(config.encoder_bits),
+        delay=config.delay,
+        servo=config.servo,
+        T_M_noise=_noise(rng_motor, config.motor_torque_noise_Nm, n),
+        sensor_rng=rng_sensor,
+    )
 
 
 def run_bench(
@@ -184,26 +227,21 @@ def run_bench(
     if not isinstance(config, BenchConfig):
         raise ParameterError(f"config must be a BenchConfig, got {type(config).__name__}")
     n = n_steps(duration, design.dt)
-    rng_motor, rng_sensor = (
-        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)
-    )
-    T_max = min(design.T_max, config.T_max)
-    if T_max != design.T_max:
-        design = design.replace(T_max=T_max)
+    run = bench_run(design, config, seed, n)
     trace = simulate(
         params,
-        design,
+        run.design,
         T_ref,
         duration,
-        servo=config.servo,
+        servo=run.servo,
         d_L=d_L,
-        sensors=config.sensors(),
-        delay=config.delay,
-        T_M_noise=_noise(rng_motor, config.motor_torque_noise_Nm, n),
+        sensors=run.sensors,
+        delay=run.delay,
+        T_M_noise=run.T_M_noise,
         x0=x0,
     )
     sensor = LowPass1(config.torque_sensor_cutoff_Hz, design.dt).simulate(trace.T_s)
-    noise = _noise(rng_sensor, config.torque_sensor_noise_Nm, n)
+    noise = _noise(run.sensor_rng, config.torque_sensor_noise_Nm, n)
     if noise is not None:
         sensor = sensor + noise
     return _replace(trace, extra={**trace.extra, "T_s_measured": sensor})

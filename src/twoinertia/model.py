@@ -33,6 +33,7 @@ python-control and scipy.signal are imported where they are used.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -74,6 +75,11 @@ ComplexArray = NDArray[np.complex128]
 
 def shaft_torque(params: PlantParams) -> tuple[FloatArray, FloatArray]:
     """How the shaft torque is made and where it acts.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
 
     Returns
     -------
@@ -123,7 +129,19 @@ def matrices(params: PlantParams, *, contact: bool = True) -> tuple[FloatArray, 
 
 
 def output_matrix(params: PlantParams, outputs: Sequence[str] = STATES) -> FloatArray:
-    """Rows ``y = C x`` for the named outputs (see `OUTPUTS`; ``T_s`` in contact)."""
+    """Rows ``y = C x`` for the named outputs (``T_s`` in contact).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+    outputs : sequence of str
+        Names from `OUTPUTS`.
+
+    Returns
+    -------
+    ndarray, shape (len(outputs), 4)
+    """
     rows = []
     for name in outputs:
         if name in STATES:
@@ -185,14 +203,34 @@ def zoh_matrices(params: PlantParams, dt: float) -> tuple[FloatArray, FloatArray
     """Zero-order-hold discretization ``x[k+1] = Ad x[k] + Bd u[k]`` of `matrices` at ``dt`` [s].
 
     Exact for inputs held over each period (the plant's timing convention,
-    `twoinertia.plant`); computed by `scipy.signal.cont2discrete`.
+    `twoinertia.plant`); computed by `scipy.signal.cont2discrete` (cached per
+    plant and ``dt``; the arrays are read-only).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant (in contact).
+    dt : float
+        Sampling period [s].
+
+    Returns
+    -------
+    Ad : ndarray, shape (4, 4)
+    Bd : ndarray, shape (4, 2)
     """
+    return _zoh(params, check_positive("dt", dt, "s"))
+
+
+@functools.lru_cache(maxsize=256)
+def _zoh(params: PlantParams, dt: float) -> tuple[FloatArray, FloatArray]:
     from scipy import signal
 
-    dt = check_positive("dt", dt, "s")
     A, B = matrices(params)
     Ad, Bd, *_ = signal.cont2discrete((A, B, np.eye(4), np.zeros((4, 2))), dt, method="zoh")
-    return np.asarray(Ad), np.asarray(Bd)
+    out = np.array(Ad), np.array(Bd)
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def discretize(
@@ -202,7 +240,24 @@ def discretize(
     inputs: Sequence[str] = ("T_M",),
     outputs: Sequence[str] = STATES,
 ) -> control.StateSpace:
-    """The ZOH plant as a discrete python-control system (period ``dt`` [s]) with named signals."""
+    """The ZOH plant as a discrete python-control system with named signals.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant (in contact).
+    dt : float
+        Sampling period [s].
+    inputs : sequence of str
+        Subset of `INPUTS` [N m].
+    outputs : sequence of str
+        Subset of `OUTPUTS`.
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete, period ``dt``.
+    """
     import control
 
     Ad, Bd = zoh_matrices(params, dt)
@@ -287,6 +342,15 @@ def resonances(params: PlantParams) -> dict[str, float]:
     (the load side oscillating against a locked motor). ``*_undamped_Hz`` are
     the closed forms ``sqrt(K (1/J_M + 1/J_L))`` and ``sqrt(K/J_L)`` over 2 pi.
     NaN where the pair is overdamped (real roots).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant (in contact).
+
+    Returns
+    -------
+    dict of str to float
     """
     import scipy.linalg
 
@@ -317,7 +381,17 @@ def resonances(params: PlantParams) -> dict[str, float]:
 
 
 def summary(params: PlantParams) -> dict[str, object]:
-    """Parameters, resonances and the linear plant's poles, JSON-ready (``twoinertia analyze``)."""
+    """Parameters, resonances and the linear plant's poles, JSON-ready (``twoinertia analyze``).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+
+    Returns
+    -------
+    dict
+    """
     A, _ = matrices(params)
     poles = np.linalg.eigvals(A)
     poles = poles[np.argsort(-np.abs(poles), kind="stable")]

@@ -46,24 +46,28 @@ The table (for a port to another language)
 mode plus the guards watched in it), each self-contained so that a step reads
 one contiguous row; the column offsets are the ``_C_*`` constants. A row holds
 rows on ``z`` (7 contiguous coefficients each): ``Phi`` (4 rows, the mode's
-``exp(M h)``), the relative acceleration ``d(omega_M - omega_L)/dt`` at the
-start and at the end of a step (both on the start ``z``), ``M`` (4 rows,
+``exp(M h)``), per guard its time derivative at the start and at the end of
+a step (both on the start ``z``; used with contact damping), ``M`` (4 rows,
 ``dx/dt = M z``); then scalars: the next location per guard, the number of
 active guards, each guard's ``(alpha, beta, gamma)`` in
 ``g = alpha dtheta + beta domega + gamma >= 0`` (an inactive guard is
-``(0, 0, 1)``, never firing), whether some ``beta != 0``, the shaft torque
-``T_s`` of the location's mode in the same form (zero in the gap), the
-substep ``h``, ``n_sub`` and the Taylor order. Every guard of the backlash
-plant is such a function of ``dtheta = theta_M - theta_L`` and
-``domega = omega_M - omega_L``, so the fast path checks it on the propagated
-state with a few flops. (Up to commit ad19e8c the table was one (70, 7) array
-with a row block per quantity and each guard a row on ``z``.)
+``(0, 0, 1)``, never firing), the mode,
+``eps, K, c_contact`` (for `joint_torque`), the substep ``h``, ``n_sub`` and
+the Taylor order. The numbers come from `plant_tables`, which also gives each
+guard as a row on ``z`` (``[alpha, -alpha, beta, -beta, 0, 0, gamma]``) and
+its value and slope at the end of a step as rows on the start ``z``, as the
+generated C plant (`twoinertia.export.plant_c`) uses them. Every guard of the
+backlash plant is such a function of ``dtheta = theta_M - theta_L`` and
+``domega = omega_M - omega_L``, so the compiled fast path checks it on the
+propagated state with a few flops. (Up to commit ad19e8c the table was one
+(70, 7) array with a row block per quantity and each guard a row on ``z``.)
 """
 
 from __future__ import annotations
 
 import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -81,6 +85,8 @@ __all__ = [
     "STATE_SIZE",
     "mode_matrices",
     "plant_table",
+    "PlantTables",
+    "plant_tables",
     "initial_state",
     "plant_advance",
     "joint_torque",
@@ -100,18 +106,20 @@ _RHO_H_MAX = 0.5
 # rows on ``z = [x, T_M, T_ext, 1]`` (7 contiguous coefficients each), then scalars.
 _NZ = 7
 _C_PHI = 0  # 4 rows: x(h) = Phi z of the location's mode (h = dt / n_sub)
-_C_DW = _C_PHI + 4 * _NZ  # row: d(omega_M - omega_L)/dt at the start of the step
-_C_DW1 = _C_DW + _NZ  # row: the same at the end of the step, on the start z
-_C_M = _C_DW1 + _NZ  # 4 rows: dx/dt = M z of the location's mode
+# Per guard j < 2 (used when its beta != 0, i.e. with contact damping): its
+# time derivative at the start of the step and at the end, rows on the start z.
+_C_GD = _C_PHI + 4 * _NZ  # rows j: Gd z
+_C_GD1 = _C_GD + 2 * _NZ  # rows j: Gd [Phi z; u; 1]
+_C_M = _C_GD1 + 2 * _NZ  # 4 rows: dx/dt = M z of the location's mode
 _C_NEXT = _C_M + 4 * _NZ  # 2: next location when guard 0 / 1 fires
 _C_NG = _C_NEXT + 2  # number of active guards
 # Guard j (< 2) is g = alpha dtheta + beta domega + gamma >= 0 (dtheta =
 # theta_M - theta_L, domega = omega_M - omega_L): 3 scalars each.
 _C_GUARD = _C_NG + 1
-_C_DAMPED = _C_GUARD + 6  # 1 if some guard has beta != 0 (the _C_DW rows are needed)
-_C_TS = _C_DAMPED + 1  # 3: T_s = alpha dtheta + beta domega + gamma in the location's mode
-_C_H, _C_NSUB = _C_TS + 3, _C_TS + 4  # substep h = dt / n_sub, n_sub
-_C_ORDER = _C_TS + 5  # Taylor order used on the slow path
+_C_MODE = _C_GUARD + 6  # the location's dynamic mode
+_C_EPS, _C_K, _C_C = _C_MODE + 1, _C_MODE + 2, _C_MODE + 3  # eps, K, c_contact
+_C_H, _C_NSUB = _C_MODE + 4, _C_MODE + 5  # substep h = dt / n_sub, n_sub
+_C_ORDER = _C_MODE + 6  # Taylor order used on the slow path
 _N_COLS = _C_ORDER + 1
 _N_LOC = 5  # rows: LOC_FREE_IN, LOC_POS, LOC_NEG, LOC_FREE_OUT_POS, LOC_FREE_OUT_NEG
 _NT = TAYLOR_ORDER + 1
@@ -145,9 +153,72 @@ def mode_matrices(params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
     return A, B
 
 
+class PlantTables(NamedTuple):
+    """The plant's propagation data by name, for code generators (read-only arrays).
+
+    ``z = [theta_M, theta_L, omega_M, omega_L, T_M, T_ext, 1]``; modes are
+    FREE, POS, NEG (0, 1, 2); locations LOC_FREE_IN, LOC_POS, LOC_NEG,
+    LOC_FREE_OUT_POS, LOC_FREE_OUT_NEG (0..4) are a mode plus the guards watched
+    in it. Units follow from ``z``: angles [rad], velocities [rad/s], torques [N m].
+    `plant_table` packs the compiled kernels' table from these numbers.
+
+    Attributes
+    ----------
+    Phi : ndarray, shape (3, 4, 7)
+        ``x(t + h) = Phi[m] z(t)`` over one substep ``h`` in mode ``m``.
+    M : ndarray, shape (3, 4, 7)
+        ``dx/dt = M[m] z``.
+    G, Gd : ndarray, shape (5, 2, 7)
+        Guard ``j`` of location ``l`` is ``G[l, j] z >= 0``; its time
+        derivative is ``Gd[l, j] z``. Every guard row has the form
+        ``[alpha, -alpha, beta, -beta, 0, 0, gamma]`` (a function of
+        ``dtheta`` and ``domega``), which the compiled fast path uses.
+    G_end, Gd_end : ndarray, shape (5, 2, 7)
+        The guard and its derivative at the end of a substep without a switch,
+        as rows on the start ``z`` (a fast path that checks the guards before
+        propagating uses them; the compiled one checks the propagated state).
+    next_location : ndarray of int, shape (5, 2)
+        Location entered when guard ``j`` of location ``l`` crosses zero.
+    mode : ndarray of int, shape (5,)
+        Mode of each location.
+    n_guards : ndarray of int, shape (5,)
+        Number of guards watched in each location (0 for the linear plant).
+    eps, K, c_contact : float
+        The backlash half-width [rad], stiffness [N m/rad], contact damping [N m s/rad].
+    h : float
+        Substep [s]; ``dt = n_sub h``.
+    n_sub : int
+        Substeps per sampling period.
+    dt : float
+        Sampling period [s].
+    linear : bool
+        ``eps == 0`` and ``c_contact == 0``: always in contact, no guards.
+    taylor_order : int
+        Order of the Taylor polynomial of the slow (event-locating) path.
+    """
+
+    Phi: np.ndarray
+    M: np.ndarray
+    G: np.ndarray
+    Gd: np.ndarray
+    G_end: np.ndarray
+    Gd_end: np.ndarray
+    next_location: np.ndarray
+    mode: np.ndarray
+    n_guards: np.ndarray
+    eps: float
+    K: float
+    c_contact: float
+    h: float
+    n_sub: int
+    dt: float
+    linear: bool
+    taylor_order: int
+
+
 @functools.lru_cache(maxsize=256)
-def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
-    """Precompute the table every compiled plant kernel takes (cached, read-only).
+def plant_tables(params: PlantParams, dt: float = 5e-4) -> PlantTables:
+    """The plant's matrix exponentials, dynamics and guards by name (cached, read-only).
 
     Parameters
     ----------
@@ -158,8 +229,9 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (5, 86)
-        One row per location (layout in the module docstring; private).
+    PlantTables
+        The exact numbers of `plant_table` (the compiled kernels' table is
+        packed from them), with the guards written as rows on ``z``.
     """
     dt = check_positive("dt", dt, "s")
     A, B = mode_matrices(params)
@@ -181,40 +253,86 @@ def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
 
     K, eps, c = params.K, params.eps, params.c_contact
     linear = eps == 0.0 and c == 0.0
-    never = (0.0, 0.0, 1.0)  # g == 1: a guard that cannot fire
+    never = np.array([0, 0, 0, 0, 0, 0, 1.0])  # g == 1: a guard that cannot fire
     free_in = LOC_FREE_OUT_POS if c > 0.0 else LOC_FREE_IN
     free_in_neg = LOC_FREE_OUT_NEG if c > 0.0 else LOC_FREE_IN
-    # (alpha, beta, gamma) of g = alpha dtheta + beta domega + gamma, next location.
     guards = {
-        LOC_FREE_IN: (((-1.0, 0.0, eps), LOC_POS), ((1.0, 0.0, eps), LOC_NEG)),
-        LOC_POS: (((K, c, -K * eps), free_in), (never, LOC_POS)),
-        LOC_NEG: (((-K, -c, -K * eps), free_in_neg), (never, LOC_NEG)),
-        LOC_FREE_OUT_POS: (((-K, -c, K * eps), LOC_POS), ((1.0, 0.0, -eps), LOC_FREE_IN)),
-        LOC_FREE_OUT_NEG: (((K, c, K * eps), LOC_NEG), ((-1.0, 0.0, -eps), LOC_FREE_IN)),
+        LOC_FREE_IN: (
+            (np.array([-1, 1, 0, 0, 0, 0, eps]), LOC_POS),
+            (np.array([1, -1, 0, 0, 0, 0, eps]), LOC_NEG),
+        ),
+        LOC_POS: ((np.array([K, -K, c, -c, 0, 0, -K * eps]), free_in), (never, LOC_POS)),
+        LOC_NEG: ((np.array([-K, K, -c, c, 0, 0, -K * eps]), free_in_neg), (never, LOC_NEG)),
+        LOC_FREE_OUT_POS: (
+            (np.array([-K, K, -c, c, 0, 0, K * eps]), LOC_POS),
+            (np.array([1, -1, 0, 0, 0, 0, -eps]), LOC_FREE_IN),
+        ),
+        LOC_FREE_OUT_NEG: (
+            (np.array([K, -K, c, -c, 0, 0, K * eps]), LOC_NEG),
+            (np.array([-1, 1, 0, 0, 0, 0, -eps]), LOC_FREE_IN),
+        ),
     }
+    G, Gd, G_end, Gd_end = (np.zeros((_N_LOC, 2, _NZ)) for _ in range(4))
+    next_location = np.zeros((_N_LOC, 2), dtype=int)
+    mode_of = np.zeros(_N_LOC, dtype=int)
+    n_guards = np.zeros(_N_LOC, dtype=int)
+    for loc, pair in guards.items():
+        mode = _MODE_OF_LOC[loc]
+        M = np.zeros((_NZ, _NZ))
+        M[:4] = Mz[mode]
+        for j, (g, nxt) in enumerate(pair):
+            g = never if linear else np.asarray(g, dtype=float)
+            G[loc, j] = g
+            Gd[loc, j] = g @ M
+            for rows, base in ((G_end, g), (Gd_end, g @ M)):
+                end = base[:4] @ Phi[mode]
+                end[4:] += base[4:]
+                rows[loc, j] = end
+            next_location[loc, j] = nxt
+        mode_of[loc] = POS if linear else mode
+        n_guards[loc] = 0 if linear else sum(g is not never for g, _ in pair)
     # Smallest order whose Taylor remainder (rho h)^(N+1)/(N+1)! is below 1e-18.
     order, remainder = 1, (rho * h) ** 2 / 2.0
     while remainder > 1e-18 and order < TAYLOR_ORDER:
         order += 1
         remainder *= rho * h / (order + 1)
+    arrays = (Phi, Mz, G, Gd, G_end, Gd_end, next_location, mode_of, n_guards)
+    for arr in arrays:
+        arr.flags.writeable = False
+    return PlantTables(*arrays, eps, K, c, h, n_sub, dt, linear, order)
+
+
+@functools.lru_cache(maxsize=256)
+def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
+    """Precompute the table every compiled plant kernel takes (cached, read-only).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant.
+    dt : float
+        Sampling period [s], > 0.
+
+    Returns
+    -------
+    ndarray, shape (5, 87)
+        One row per location (layout in the module docstring; private),
+        packed from `plant_tables`.
+    """
+    t = plant_tables(params, dt)
     tab = np.zeros((_N_LOC, _N_COLS))
-    for loc, pair in guards.items():
-        mode = POS if linear else _MODE_OF_LOC[loc]
-        dw = Mz[mode][2] - Mz[mode][3]  # relative acceleration, a row on z
-        dw1 = dw[:4] @ Phi[mode]  # ... at the end of the step, on the start z
-        dw1[4:] += dw[4:]
-        tab[loc, _C_PHI:_C_DW] = Phi[mode].ravel()
-        tab[loc, _C_DW:_C_DW1] = dw
-        tab[loc, _C_DW1:_C_M] = dw1
-        tab[loc, _C_M : _C_M + 4 * _NZ] = Mz[mode].ravel()
-        for j, (g, nxt) in enumerate(pair):
-            tab[loc, _C_GUARD + 3 * j : _C_GUARD + 3 * j + 3] = never if linear else g
-            tab[loc, _C_NEXT + j] = nxt
-        offset = {FREE: 0.0, POS: -K * eps, NEG: K * eps}[mode]
-        tab[loc, _C_TS : _C_TS + 3] = (0.0, 0.0, 0.0) if mode == FREE else (K, c, offset)
-        tab[loc, _C_NG] = 0 if linear else sum(g is not never for g, _ in pair)
-        tab[loc, _C_DAMPED] = 0 if linear else c != 0.0
-        tab[loc, _C_H : _C_ORDER + 1] = [h, n_sub, order]
+    for loc, mode in enumerate(t.mode):
+        tab[loc, _C_PHI:_C_GD] = t.Phi[mode].ravel()
+        tab[loc, _C_GD:_C_GD1] = t.Gd[loc].ravel()
+        tab[loc, _C_GD1:_C_M] = t.Gd_end[loc].ravel()
+        tab[loc, _C_M : _C_M + 4 * _NZ] = t.M[mode].ravel()
+        for j in range(2):
+            g = t.G[loc, j]  # [alpha, -alpha, beta, -beta, 0, 0, gamma]
+            tab[loc, _C_GUARD + 3 * j : _C_GUARD + 3 * j + 3] = (g[0], g[2], g[6])
+        tab[loc, _C_NEXT : _C_NEXT + 2] = t.next_location[loc]
+        tab[loc, _C_NG] = t.n_guards[loc]
+        tab[loc, _C_MODE] = mode
+        tab[loc, _C_EPS : _C_ORDER + 1] = [t.eps, t.K, t.c_contact, t.h, t.n_sub, t.taylor_order]
     tab.flags.writeable = False
     return tab
 
@@ -260,7 +378,14 @@ def initial_state(
 def joint_torque(tab: np.ndarray, xs: np.ndarray) -> float:
     """Shaft torque ``T_s`` [N m] of the plant state ``xs`` (mode-consistent)."""
     row = tab[int(xs[4])]
-    return row[_C_TS] * (xs[0] - xs[1]) + row[_C_TS + 1] * (xs[2] - xs[3]) + row[_C_TS + 2]
+    mode = int(row[_C_MODE])
+    if mode == FREE:
+        return 0.0
+    eps, K, c = row[_C_EPS], row[_C_K], row[_C_C]
+    dth = xs[0] - xs[1]
+    ddth = xs[2] - xs[3]
+    off = -eps if mode == POS else eps
+    return K * (dth + off) + c * ddth
 
 
 @kernel_inline
@@ -457,8 +582,19 @@ def _guard_safe(g0, g1, d0, d1, h):
         # interpolant of g bounds it to O((rho h)^4); only a minimum that
         # comes close to zero is resolved exactly on the slow path.
         bound = 0.01 * (abs(g0) + abs(g1)) + 0.05 * (abs(d0) + abs(d1)) * h
-        return _hermite_min(g0, g1, d0 * h, d1 * h) > bound
+        return not _hermite_min(g0, g1, d0 * h, d1 * h) <= bound  # (NaN: safe, as before)
     return True
+
+
+@kernel_inline
+def _guard_ends(row, j, r1, v0, v1, z0, z1, z2, z3, T_M, T_ext):
+    """Guard j's value at the end of the step and its slopes at the end and the start."""
+    al, be, ga = row[_C_GUARD + 3 * j], row[_C_GUARD + 3 * j + 1], row[_C_GUARD + 3 * j + 2]
+    g1 = al * r1 + be * v1 + ga
+    if be == 0.0:
+        return g1, al * v1, al * v0
+    d1 = _dot(row, _C_GD1 + _NZ * j, z0, z1, z2, z3, T_M, T_ext)
+    return g1, d1, _dot(row, _C_GD + _NZ * j, z0, z1, z2, z3, T_M, T_ext)
 
 
 @kernel_inline
@@ -469,29 +605,22 @@ def _advance_interval(tab, xs, T_M, T_ext, h):
     b1 = _dot(row, _C_PHI + _NZ, a0, a1, a2, a3, T_M, T_ext)
     b2 = _dot(row, _C_PHI + 2 * _NZ, a0, a1, a2, a3, T_M, T_ext)
     b3 = _dot(row, _C_PHI + 3 * _NZ, a0, a1, a2, a3, T_M, T_ext)
-    # A guard g = alpha dtheta + beta domega + gamma is evaluated on the start
-    # state (r0, v0) and the propagated one (r1, v1); its slope is
-    # alpha domega + beta q, q = d(domega)/dt (two table rows, needed only
-    # with contact damping). Only the active guards are evaluated (inactive
-    # ones never fire). The common case is decided without a branch per
-    # guard: every guard ends >= 0 with no minimum inside the step (falling
-    # at the end, or rising from the start); otherwise the minimum is bounded
-    # by `_guard_safe`.
+    # A guard g = alpha dtheta + beta domega + gamma is evaluated on the
+    # propagated state (r1, v1) and, when needed, the start state (r0, v0);
+    # its slope is alpha domega (beta == 0) or, with contact damping, a row
+    # of the table. Only the active guards are evaluated (inactive ones never
+    # fire). The common case is decided without a branch per guard: every
+    # guard ends >= 0 with no minimum inside the step (falling at the end, or
+    # rising from the start); otherwise the minimum is bounded by `_guard_safe`.
     n_guards = int(row[_C_NG])
     safe = True
     if n_guards > 0:
         r0, v0, r1, v1 = a0 - a1, a2 - a3, b0 - b1, b2 - b3
-        q0 = q1 = 0.0
-        if row[_C_DAMPED] != 0.0:
-            q0 = _dot(row, _C_DW, a0, a1, a2, a3, T_M, T_ext)
-            q1 = _dot(row, _C_DW1, a0, a1, a2, a3, T_M, T_ext)
-        al, be, ga = row[_C_GUARD], row[_C_GUARD + 1], row[_C_GUARD + 2]
-        g1a, d1a, d0a = al * r1 + be * v1 + ga, al * v1 + be * q1, al * v0 + be * q0
+        g1a, d1a, d0a = _guard_ends(row, 0, r1, v0, v1, a0, a1, a2, a3, T_M, T_ext)
         safe = (g1a >= 0.0) & ((d1a <= 0.0) | (d0a >= 0.0))
         g1b, d1b, d0b = 1.0, 0.0, 0.0
         if n_guards > 1:
-            al, be, ga = row[_C_GUARD + 3], row[_C_GUARD + 4], row[_C_GUARD + 5]
-            g1b, d1b, d0b = al * r1 + be * v1 + ga, al * v1 + be * q1, al * v0 + be * q0
+            g1b, d1b, d0b = _guard_ends(row, 1, r1, v0, v1, a0, a1, a2, a3, T_M, T_ext)
             safe = safe & (g1b >= 0.0) & ((d1b <= 0.0) | (d0b >= 0.0))
         if not safe:
             g0a = row[_C_GUARD] * r0 + row[_C_GUARD + 1] * v0 + row[_C_GUARD + 2]

@@ -8,11 +8,14 @@ plant (`PlantParams`, default Table I with eps = 6 mrad).
 
 Choices the paper does not state, shared by every compared case
 ---------------------------------------------------------------
-* **Controller.** One design for all cases: `design_controller(params,
-  delay=True)` (the bench has a one-sample delay; Section V says "the
+* **Controller.** One design for all cases: `design_controller(params)`, the
+  gains chosen by the criteria of `twoinertia.design` for the bench's loop
+  (one-sample delay, velocities from the encoder angles; Section V says "the
   conditions in the experiments are the same as those in the simulations"),
-  cached per plant. Section IV cases run it without the delay and with ideal
-  measurements; bench cases run it through `twoinertia.bench.run_bench`.
+  cached per plant. Section IV cases run the same gains without the delay and
+  with ideal measurements, the observers aligned for that and the LDOB cutoff
+  refitted for that loop (`ideal_design`, `twoinertia.design.ideal_variant`);
+  bench cases run the design through `twoinertia.bench.run_bench`.
   The FF pseudo-differential keeps the design's 100 Hz except where the paper
   lowers it to 10 Hz (Figs. 13, 14, 17, 18).
 * **Step** (Figs. 8, 10, 11, 15): ``STEP_AMPLITUDE_NM = 1 N m`` at
@@ -45,12 +48,20 @@ on the bench the sensor reading differs from it by the sensor's lag and noise).
   ``REVERSAL_HALF_WINDOW_S = 20 ms`` of a reversal (the spike of Fig. 14).
 * ``overshoot_pct``, ``rise_time_s`` (10-90 %), ``settling_time_s`` (2 %):
   of ``T_s`` against the step amplitude (`twoinertia.metrics.step_metrics`).
+* ``transient_rms_error_Nm``: RMS of ``T_s - T_ref`` over the transient, the first
+  ``TRANSIENT_WINDOW_S = 0.1 s`` after the step (the "vibration" of Fig. 8).
 * ``residual_vibration_Nm``: RMS of ``T_s - T_ref`` from
-  ``VIBRATION_DELAY_S = 0.1 s`` after the step to the end (the "vibration" of Fig. 8).
+  ``VIBRATION_DELAY_S = 0.1 s`` after the step to the end (what is left after it).
 * ``rms_joint_torque_error_Nm`` / ``rms_load_torque_error_Nm``: RMS of
   ``T_s - T_ref`` / ``T_L - T_ref`` (``T_L = T_s - d_L``) from the disturbance on.
 * ``rms_estimation_error_Nm``: RMS of ``T_s_hat - T_s_measured`` (RFOB vs the
   torque sensor), bench cases.
+* ``rms_estimation_error_matched_Nm``: RMS of ``T_s_hat - Q_RFOB T_s_measured``,
+  the sensor seen through the RFOB's own low-pass ``Q_RFOB``: the estimate
+  is ``Q_RFOB T_s`` by construction, so this compares the two at the same
+  bandwidth and leaves the estimate's error (model, encoder, delay) and the
+  filtered sensor noise. ``rms_T_ref_error_matched_Nm`` is the same with the
+  reference ``T_ref`` in place of ``T_s_hat`` (the stand-in of the RFOB claim).
 """
 
 from __future__ import annotations
@@ -59,21 +70,24 @@ import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from twoinertia import limits
 from twoinertia import metrics as tm
-from twoinertia.blocks import LowPass1
-from twoinertia.controller import ControllerDesign
-from twoinertia.design import design_controller
-from twoinertia.engine import Trace
 from twoinertia.params import ParameterError, PlantParams
+
+if TYPE_CHECKING:  # the controller and the engine pull python-control: imported where run
+    from twoinertia.controller import ControllerDesign
+    from twoinertia.engine import Trace
 
 __all__ = [
     "Case",
     "CaseResult",
     "base_design",
+    "data_case",
+    "ideal_design",
     "time_vector",
     "step_reference",
     "sine_reference",
@@ -99,6 +113,7 @@ REVERSAL_HALF_WINDOW_S = 0.02
 STUCK_BAND_NM = 0.05
 STUCK_WINDOW_S = 0.1
 VIBRATION_DELAY_S = 0.1
+TRANSIENT_WINDOW_S = 0.1
 FINAL_WINDOW_S = 0.05
 
 STEP_DEFAULTS: dict[str, Any] = {
@@ -228,7 +243,13 @@ class Case:
     runner: Runner = field(repr=False, compare=False)
 
     def settings(self, **overrides: Any) -> dict[str, Any]:
-        """The defaults with ``overrides`` applied and converted to the default's type."""
+        """The defaults with ``overrides`` applied and converted to the default's type.
+
+        Parameters
+        ----------
+        **overrides
+            New values for keys of `defaults` (strings are parsed, as from the CLI).
+        """
         unknown = sorted(set(overrides) - set(self.defaults))
         if unknown:
             raise ParameterError(
@@ -238,6 +259,7 @@ class Case:
         out = dict(self.defaults)
         for k, v in overrides.items():
             out[k] = _coerce(self.name, k, v, self.defaults[k])
+        limits.check_settings(self.name, out)
         return out
 
     def run(self, params: PlantParams | None = None, **overrides: Any) -> CaseResult:
@@ -256,20 +278,88 @@ class Case:
         return self.runner(params, self.settings(**overrides))
 
 
+DataResult = tuple[dict[str, float], dict[str, Any], dict[str, np.ndarray]]
+"""What a data case computes: its metrics, settings and data arrays."""
+DataRun = Callable[[PlantParams, dict[str, Any]], DataResult]
+
+
+def data_case(
+    name: str, figure: str, description: str, defaults: Mapping[str, Any], compute: DataRun
+) -> Case:
+    """A case without time-domain traces: identification, model curves, loop analysis.
+
+    Parameters
+    ----------
+    name, figure, description : str
+        As `Case`.
+    defaults : mapping
+        As `Case`.
+    compute : callable
+        ``compute(params, settings) -> (metrics, settings, data)``; the result's
+        `CaseResult.table` is the data.
+    """
+
+    def run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+        metrics, settings, data = compute(params, s)
+        return CaseResult(name, figure, {}, metrics, settings, data, primary="data")
+
+    return Case(name, figure, description, defaults, run)
+
+
 # --------------------------------------------------------------------------- helpers
 
 
 @functools.lru_cache(maxsize=8)
 def base_design(params: PlantParams) -> ControllerDesign:
-    """The controller of every case (cached per plant): `design_controller(params, delay=True)`.
+    """The controller of every case (cached per plant): `design_controller(params)`.
 
-    It picks the velocity loop, DOB, torque PI and the LDOB cutoff (checked in
-    the load-side torque mode too) by the margin rule of `twoinertia.design`,
-    for the bench's loop: one-sample delay and 500 Hz pseudo-differential
-    velocities (`twoinertia.design.DEFAULT_SENSORS`). The ideal simulations use
-    the same controller, so ideal and bench cases compare like with like.
+    It picks the velocity loop, DOB, torque PI and the LDOB cutoff by the
+    criteria of `twoinertia.design` (sensitivity peaks, the step overshoot,
+    the settling time) for the bench's loop: one-sample delay and the design's
+    pseudo-differential velocities (`ControllerDesign.velocity`).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The nominal plant.
+
+    Returns
+    -------
+    ControllerDesign
     """
-    return design_controller(params, delay=True)
+    from twoinertia.design import design_controller
+
+    return design_controller(params)
+
+
+@functools.lru_cache(maxsize=8)
+def _ideal_ldob_Hz(params: PlantParams) -> float:
+    from twoinertia.design import ideal_variant
+
+    return ideal_variant(base_design(params), params).f_ldob_Hz
+
+
+def ideal_design(params: PlantParams, design: ControllerDesign) -> ControllerDesign:
+    """``design`` for the ideal Section IV loop: no delay, ideal velocities, its own LDOB.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The nominal plant (of `base_design`).
+    design : ControllerDesign
+        `base_design` with a case's changes (compensation, FF cutoff, mode).
+
+    Returns
+    -------
+    ControllerDesign
+        The same gains with the observers aligned for no delay, ideal velocity
+        measurement and the LDOB cutoff `twoinertia.design.ideal_variant` fits.
+    """
+    from twoinertia.sensors import VelocityEstimator
+
+    return design.replace(
+        delay=False, velocity=VelocityEstimator("ideal"), f_ldob_Hz=_ideal_ldob_Hz(params)
+    )
 
 
 def plant_with_eps(params: PlantParams, eps_mrad: float) -> PlantParams:
@@ -278,25 +368,67 @@ def plant_with_eps(params: PlantParams, eps_mrad: float) -> PlantParams:
 
 
 def time_vector(duration: float, dt: float) -> np.ndarray:
-    """Sample times ``k dt`` of a run of ``duration`` [s]."""
+    """Sample times ``k dt`` of a run of ``duration`` [s].
+
+    Parameters
+    ----------
+    duration, dt : float
+        Length of the run and sampling period [s].
+    """
     return np.arange(int(round(duration / dt))) * dt
 
 
 def step_reference(
     t: np.ndarray, dt: float, amplitude: float, t_step: float, cutoff_Hz: float
 ) -> np.ndarray:
-    """Step of ``amplitude`` [N m] at ``t_step`` [s] through a first-order low-pass [Hz]."""
+    """Step of ``amplitude`` [N m] at ``t_step`` [s] through a first-order low-pass [Hz].
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times [s].
+    dt : float
+        Sampling period [s].
+    amplitude : float
+        Step height [N m].
+    t_step : float
+        Step time [s].
+    cutoff_Hz : float
+        Cutoff of the low-pass [Hz].
+    """
+    from twoinertia.blocks import LowPass1
+
     raw = np.where(t >= t_step - 1e-12, amplitude, 0.0)
     return LowPass1(cutoff_Hz, dt).simulate(raw)
 
 
 def sine_reference(t: np.ndarray, amplitude: float, freq_Hz: float) -> np.ndarray:
-    """``amplitude sin(2 pi f t)`` [N m]."""
+    """``amplitude sin(2 pi f t)`` [N m].
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times [s].
+    amplitude : float
+        Amplitude [N m].
+    freq_Hz : float
+        Frequency [Hz].
+    """
     return amplitude * np.sin(2.0 * np.pi * freq_Hz * t)
 
 
 def step_metrics(tr: Trace, t_step: float, amplitude: float) -> dict[str, float]:
-    """Step-response metrics of ``T_s`` (module docstring)."""
+    """Step-response metrics of ``T_s`` (module docstring).
+
+    Parameters
+    ----------
+    tr : Trace
+        The run (with ``extra["T_ref"]``).
+    t_step : float
+        Step time [s].
+    amplitude : float
+        Step height [N m].
+    """
     t, ref = tr.t, tr.extra["T_ref"]
     sm = tm.step_metrics(t, tr.T_s, t_step, amplitude, initial_value=0.0)
     return {
@@ -304,13 +436,22 @@ def step_metrics(tr: Trace, t_step: float, amplitude: float) -> dict[str, float]
         "overshoot_pct": sm["overshoot_pct"],
         "rise_time_s": sm["rise_time_s"],
         "settling_time_s": sm["settling_time_s"],
+        "transient_rms_error_Nm": tm.rms_after(
+            t, tr.T_s - ref, t_step, t_step + TRANSIENT_WINDOW_S
+        ),
         "residual_vibration_Nm": tm.rms_after(t, tr.T_s - ref, t_step + VIBRATION_DELAY_S),
         "peak_motor_torque_Nm": tm.peak_abs(t, tr.T_M),
     }
 
 
 def sine_metrics(tr: Trace) -> dict[str, float]:
-    """Reversal metrics of a sinusoidal joint-torque response (module docstring)."""
+    """Reversal metrics of a sinusoidal joint-torque response (module docstring).
+
+    Parameters
+    ----------
+    tr : Trace
+        The run (with ``extra["T_ref"]``).
+    """
     t, ref = tr.t, tr.extra["T_ref"]
     at_rev = tm.peak_abs_around_reversals(t, tr.T_M, ref, REVERSAL_HALF_WINDOW_S)
     return {
@@ -327,25 +468,49 @@ def sine_metrics(tr: Trace) -> dict[str, float]:
 
 
 def disturbance_metrics(tr: Trace, t_dist: float) -> dict[str, float]:
-    """Joint- and load-side torque errors after a load disturbance (module docstring)."""
+    """Joint- and load-side torque errors after a load disturbance (module docstring).
+
+    Parameters
+    ----------
+    tr : Trace
+        The run (with ``extra["T_ref"]`` and ``d_L``).
+    t_dist : float
+        Time of the disturbance step [s].
+    """
     t, ref = tr.t, tr.extra["T_ref"]
     T_L = tr.T_s - tr.d_L
-    last = t >= t[-1] - FINAL_WINDOW_S
+    t_final = float(t[-1]) - FINAL_WINDOW_S
     return {
         "rms_joint_torque_error_Nm": tm.rms_after(t, tr.T_s - ref, t_dist),
         "rms_load_torque_error_Nm": tm.rms_after(t, T_L - ref, t_dist),
-        "final_joint_torque_Nm": float(np.mean(tr.T_s[last])),
-        "final_load_torque_Nm": float(np.mean(T_L[last])),
+        "final_joint_torque_Nm": tm.mean_over(t, tr.T_s, t_final),
+        "final_load_torque_Nm": tm.mean_over(t, T_L, t_final),
         "peak_motor_torque_Nm": tm.peak_abs(t, tr.T_M),
     }
 
 
-def estimation_metrics(tr: Trace) -> dict[str, float]:
-    """RFOB estimate against the bench's torque sensor."""
+def estimation_metrics(tr: Trace, design: ControllerDesign) -> dict[str, float]:
+    """RFOB estimate against the bench's torque sensor, raw and at the RFOB's bandwidth.
+
+    Parameters
+    ----------
+    tr : Trace
+        A bench run (with ``extra["T_s_hat"]``, ``extra["T_s_measured"]``, ``extra["T_ref"]``).
+    design : ControllerDesign
+        The controller that ran (its RFOB low-pass, ``f_rfob_Hz``, as discretized there).
+    """
+    from twoinertia.blocks import LowPass1
+
+    f = design.f_rfob_Hz
+    matched = LowPass1(f, design.dt, prewarp=design.prewarped(f)).simulate(tr.extra["T_s_measured"])
     return {
         "rms_estimation_error_Nm": tm.rms_estimation_error(
             tr.t, tr.extra["T_s_hat"], tr.extra["T_s_measured"]
-        )
+        ),
+        "rms_estimation_error_matched_Nm": tm.rms_estimation_error(
+            tr.t, tr.extra["T_s_hat"], matched
+        ),
+        "rms_T_ref_error_matched_Nm": tm.rms_estimation_error(tr.t, tr.extra["T_ref"], matched),
     }
 
 
@@ -357,47 +522,34 @@ def design_for(params: PlantParams, s: Mapping[str, Any], **changes: Any) -> Con
     return d.replace(**changes) if changes else d
 
 
-def run_ideal(
+def run_loop(
     params: PlantParams,
     s: Mapping[str, Any],
     design: ControllerDesign,
     T_ref: np.ndarray,
     *,
+    bench: bool = False,
     d_L: np.ndarray | None = None,
 ) -> Trace:
-    """Section IV run: ideal measurements, no delay, load servo per ``s['servo']``."""
+    """Run the closed loop on the true plant with the dead zone ``s['eps_mrad']``.
+
+    ``bench=False``: a Section IV run, ideal measurements, no delay (the
+    design's `ideal_design`), load servo per ``s['servo']``. ``bench=True``: a
+    Section V run on `twoinertia.bench.BenchConfig()` with the noise seed
+    ``s['seed']``.
+    """
+    plant = plant_with_eps(params, s["eps_mrad"])
+    if bench:
+        from twoinertia.bench import BenchConfig, run_bench
+
+        return run_bench(
+            plant, design, T_ref, s["duration_s"], d_L=d_L, config=BenchConfig(), seed=s["seed"]
+        )
     from twoinertia.engine import LoadServo, simulate
 
-    return simulate(
-        plant_with_eps(params, s["eps_mrad"]),
-        design,
-        T_ref,
-        s["duration_s"],
-        servo=LoadServo() if s.get("servo", True) else None,
-        d_L=d_L,
-    )
-
-
-def run_on_bench(
-    params: PlantParams,
-    s: Mapping[str, Any],
-    design: ControllerDesign,
-    T_ref: np.ndarray,
-    *,
-    d_L: np.ndarray | None = None,
-) -> Trace:
-    """Section V run on `twoinertia.bench.BenchConfig()` with noise seed ``s['seed']``."""
-    from twoinertia.bench import BenchConfig, run_bench
-
-    return run_bench(
-        plant_with_eps(params, s["eps_mrad"]),
-        design,
-        T_ref,
-        s["duration_s"],
-        d_L=d_L,
-        config=BenchConfig(),
-        seed=s["seed"],
-    )
+    servo = LoadServo() if s.get("servo", True) else None
+    ideal = ideal_design(params, design)
+    return simulate(plant, ideal, T_ref, s["duration_s"], servo=servo, d_L=d_L)
 
 
 def step_case_ref(s: Mapping[str, Any], dt: float) -> tuple[np.ndarray, np.ndarray]:

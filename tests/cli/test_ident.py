@@ -14,11 +14,7 @@ import numpy as np
 import pytest
 
 from twoinertia import PlantParams, cli, load_params, save_params
-from twoinertia.ident import cli as icli
 from twoinertia.ident import write_log_csv
-
-if icli.register not in cli._EXTRA_COMMANDS:
-    cli._EXTRA_COMMANDS.append(icli.register)
 
 TRUE = PlantParams(J_M=1.6e-3, J_L=0.8e-3, K=120.0, D_M=8e-3, D_L=1.5e-2, eps=4e-3)
 F_R = math.sqrt(TRUE.K * (1 / TRUE.J_M + 1 / TRUE.J_L)) / (2 * math.pi)
@@ -68,7 +64,9 @@ def _error(capsys, argv) -> str:
     capsys.readouterr()
     assert cli.main(argv) == 2
     captured = capsys.readouterr()
-    lines = captured.err.strip().splitlines()
+    assert captured.out == ""
+    # stderr: progress lines (an experiment says what it simulates), then the one error line.
+    lines = [ln for ln in captured.err.strip().splitlines() if not ln.startswith("simulating ")]
     assert len(lines) == 1, captured.err
     assert lines[0].startswith("twoinertia: error: ")
     assert "Traceback" not in captured.err
@@ -78,9 +76,21 @@ def _error(capsys, argv) -> str:
 def test_experiment_frf_says_what_it_wrote(frf_log, capsys):
     out = frf_log.parent / "frf2.csv"
     assert cli.main(["experiment", "frf", "--out", str(out), "--duration", "2"]) == 0
-    text = capsys.readouterr().out
-    assert f"wrote {out}" in text and "4000 samples" in text
+    captured = capsys.readouterr()
+    assert f"wrote {out}" in captured.out and "4000 samples" in captured.out
+    assert f"identify with: twoinertia identify frf {out} --period-s 1" in captured.out
+    assert captured.err == "simulating FRF experiment: multisine excitation, 2 s, seed 0 ...\n"
     assert out.read_text().splitlines()[0].startswith("t,tau_M,theta_M,theta_L")
+
+
+def test_experiment_json(frf_log, capsys):
+    out = frf_log.parent / "frf3.csv"
+    argv = ["experiment", "frf", "--out", str(out), "--duration", "1", "--excitation", "chirp"]
+    res = _json(capsys, [*argv, "--seed", "4", "--json"])
+    assert res["out"] == str(out) and res["samples"] == 2000 and res["dt"] == 5e-4
+    assert (res["duration_s"], res["seed"], res["excitation"]) == (1.0, 4, "chirp")
+    assert res["columns"] == out.read_text().splitlines()[0].split(",")
+    assert res["next"] == f"twoinertia identify frf {out} --period-s 1"
 
 
 @pytest.mark.parametrize("period", [["--period-s", "1"], []], ids=["periodic", "welch"])
@@ -175,8 +185,12 @@ def test_identify_backlash_table_and_plot(backlash_log, capsys, tmp_path):
 def test_experiment_backlash_reports_separation(backlash_log, capsys):
     out = backlash_log.parent / "b2.csv"
     assert cli.main(["experiment", "backlash", "--out", str(out), "--duration", "2"]) == 0
-    text = capsys.readouterr().out
-    assert "load separated (T_s = 0)" in text and f"wrote {out}" in text
+    captured = capsys.readouterr()
+    assert "load separated (T_s = 0)" in captured.out and f"wrote {out}" in captured.out
+    assert captured.err.startswith("simulating backlash experiment: 2 s, seed 0")
+    res = _json(capsys, ["experiment", "backlash", "--out", str(out), "--duration", "2", "--json"])
+    assert 0 < res["separated_fraction"] < 1
+    assert f"{100 * res['separated_fraction']:.0f} % of the time" in captured.out
 
 
 def _copy_with(src, dst, edit):
@@ -213,27 +227,132 @@ def test_nan_cell_is_one_line(frf_log, capsys, tmp_path):
 @pytest.mark.parametrize(
     "argv, needle",
     [
-        (["identify", "frf", "{frf}", "--period-s", "0.00033"], "--period-s"),
-        (["identify", "frf", "{frf}", "--period-s", "-1"], "--period-s"),
+        (["identify", "frf", "{frf}", "--period-s", "0.00033"], "period_s = 0.00033 s"),
+        (["identify", "frf", "{frf}", "--period-s", "-1"], "period_s must be a positive"),
         (["identify", "frf", "{missing}"], "no such file"),
         (["identify", "backlash", "{frf}"], "no usable backlash traversal"),
-        (["identify", "frf", "{frf}", "--write-params", "{out}", "--eps", "-1"], "eps"),
+        (["identify", "frf", "{frf}", "--write-params", "{toml}", "--eps", "-1"], "eps"),
+        (["identify", "frf", "{frf}", "--eps", "0.004"], "add that option"),
+        (["identify", "frf", "{frf}", "--write-params", "{out}"], "ending in .toml"),
+        (["identify", "frf", "{frf}", "--plot", "{toml}"], "ending in .png"),
+        (["identify", "backlash", "{frf}", "--plot", "{nodir_png}"], "does not exist"),
         (["experiment", "frf", "--out", "{out}", "--params", "{missing}"], "parameter file"),
         (["experiment", "frf", "--out", "{out}", "--duration", "1.00003"], "duration"),
-        (["experiment", "backlash", "--out", "{nodir}"], ""),
+        (["experiment", "backlash", "--out", "{nodir}"], "--out"),
+        (["experiment", "backlash", "--out", "{toml}"], "ending in .csv"),
     ],
 )
 def test_user_errors_exit_2(frf_log, capsys, tmp_path, argv, needle):
     names = {
         "frf": str(frf_log),
         "missing": str(tmp_path / "missing.csv"),
-        "out": str(tmp_path / "out.toml"),
+        "out": str(tmp_path / "out.csv"),
+        "toml": str(tmp_path / "out.toml"),
         "nodir": str(tmp_path / "no" / "such" / "dir.csv"),
+        "nodir_png": str(tmp_path / "no" / "such" / "dir.png"),
     }
     msg = _error(capsys, [a.format(**names) for a in argv])
     assert needle in msg
+    assert list(tmp_path.iterdir()) == []  # nothing written
 
 
 def test_identify_needs_a_subcommand(capsys):
     assert cli.main(["identify"]) == 2
     assert cli.main(["experiment", "frf"]) == 2  # --out is required
+
+
+# ----------------------------------------------------------------------------- issue 10 glue
+
+
+@pytest.fixture(scope="module")
+def fitted(workdir, frf_log):
+    """The FRF fit of the bench written with its [uncertainty] table."""
+    out = workdir / "fitted.toml"
+    rc = cli.main(
+        ["identify", "frf", str(frf_log), "--period-s", "1", "--write-params", str(out),
+         "--eps", "0.004"]
+    )  # fmt: skip
+    assert rc == 0
+    return out
+
+
+def test_identify_frf_prints_modal_damping_with_intervals(frf_log, capsys):
+    capsys.readouterr()
+    assert cli.main(["identify", "frf", str(frf_log), "--period-s", "1"]) == 0
+    text = capsys.readouterr().out
+    line = next(ln for ln in text.splitlines() if ln.split()[:1] == ["zeta_resonance"])
+    value, std = (float(x) for x in line.split()[1:3])
+    lo, hi = (float(x) for x in line.split("[")[1].rstrip("]").split(","))
+    assert lo < value < hi and std > 0
+    res = _json(capsys, ["identify", "frf", str(frf_log), "--period-s", "1", "--json"])
+    assert res["eiv"] is True and res["ci"]["K"][0] < TRUE.K < res["ci"]["K"][1]
+
+
+def test_identify_backlash_with_the_fitted_model_is_the_contact_estimate(
+    backlash_log, fitted, capsys
+):
+    from twoinertia.params import load_uncertainty
+
+    assert load_uncertainty(fitted)["K"] > 0  # the fit wrote its standard errors
+    res = _json(capsys, ["identify", "backlash", str(backlash_log), "--params", str(fitted),
+                         "--json"])  # fmt: skip
+    assert res["method"] == "contact"
+    np.testing.assert_allclose(res["eps"], TRUE.eps, rtol=0.02)
+    assert res["eps_ci"][0] < TRUE.eps < res["eps_ci"][1]
+    assert set(res["estimates"]) == {"contact", "angles", "integral"}
+    capsys.readouterr()
+    assert cli.main(["identify", "backlash", str(backlash_log), "--params", str(fitted)]) == 0
+    text = capsys.readouterr().out
+    assert "95 % CI" in text and "contact" in text and "angles" in text
+    msg = _error(capsys, ["identify", "backlash", str(backlash_log), "--method", "contact"])
+    assert "--params" in msg
+
+
+def test_col_maps_every_column(frf_log, capsys, tmp_path):
+    path = tmp_path / "renamed.csv"
+    lines = frf_log.read_text().splitlines()
+    header = lines[0].split(",")
+    new = {"t": "time", "tau_M": "iq", "theta_M": "enc1", "theta_L": "enc2"}
+    path.write_text(",".join(new.get(h, h) for h in header) + "\n" + "\n".join(lines[1:]) + "\n")
+    argv = ["identify", "frf", str(path), "--period-s", "1", "--json"]
+    cols = [a for k, v in new.items() for a in ("--col", f"{k}={v}")]
+    res = _json(capsys, [*argv, *cols])
+    np.testing.assert_allclose(res["K"], TRUE.K, rtol=INERTIA_RTOL)
+    assert "missing column 'theta_M'" in _error(capsys, [*argv, *cols[:4]])
+    # A malformed option is argparse's usage error (usage, then the message; exit 2).
+    capsys.readouterr()
+    assert cli.main([*argv, "--col", "torque=iq"]) == 2
+    assert "NAME=COLUMN" in capsys.readouterr().err.splitlines()[-1]
+
+
+def test_identify_bench_writes_a_file_that_design_reads(frf_log, backlash_log, capsys, tmp_path):
+    out, png = tmp_path / "bench.toml", tmp_path / "bench.png"
+    res = _json(capsys, ["identify", "bench", "--frf", str(frf_log), "--period-s", "1",
+                         "--backlash", str(backlash_log), "--write-params", str(out),
+                         "--plot", str(png), "--json"])  # fmt: skip
+    p = load_params(out)
+    np.testing.assert_allclose(p.K, TRUE.K, rtol=INERTIA_RTOL)
+    np.testing.assert_allclose(p.eps, TRUE.eps, rtol=0.02)
+    assert res["params_file"] == str(out) and res["uncertainty"]["eps"] > 0
+    assert png.read_bytes()[:8] == PNG_SIGNATURE
+    capsys.readouterr()
+    assert cli.main(["design", "--params", str(out), "--json"]) == 0
+    design = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(design["design"]["nominal"]["K"], TRUE.K, rtol=INERTIA_RTOL)
+    capsys.readouterr()
+    assert cli.main(["identify", "bench", "--frf", str(frf_log), "--period-s", "1",
+                     "--backlash", str(backlash_log), "--write-params", str(out)]) == 0  # fmt: skip
+    assert "zeta_antiresonance" in capsys.readouterr().out
+
+
+def test_identify_bench_bad_log_is_one_line(frf_log, capsys, tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,tau_M,theta_M\n0,0,0\n")
+    msg = _error(capsys, ["identify", "bench", "--frf", str(bad), "--backlash", str(frf_log),
+                          "--write-params", str(tmp_path / "x.toml")])  # fmt: skip
+    assert "missing column 'theta_L'" in msg
+    assert not (tmp_path / "x.toml").exists()
+    argv = ["identify", "bench", "--frf", str(frf_log), "--backlash", str(frf_log)]
+    msg = _error(capsys, [*argv, "--period-s", "1", "--write-params", str(tmp_path / "x.toml")])
+    assert "no usable backlash traversal" in msg
+    assert not (tmp_path / "x.toml").exists()

@@ -1,0 +1,256 @@
+"""What every command shares: the command parser with its example, options, output checks, JSON.
+
+Nothing here imports numpy or the numerical modules, so building the parser
+(``twoinertia --help``) stays light.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from twoinertia import limits
+from twoinertia._files import atomic_open
+from twoinertia.errors import ParameterError
+from twoinertia.params import PlantParams, load_params
+
+__all__ = [
+    "add_command",
+    "add_force",
+    "add_json",
+    "add_params",
+    "atomic_open",
+    "nonnegative_int",
+    "output_dir",
+    "output_file",
+    "plant_params",
+    "print_json",
+    "progress",
+]
+
+
+def add_command(
+    subparsers: Any, name: str, help: str, example: str, description: str | None = None
+) -> argparse.ArgumentParser:
+    """Add the sub-command ``name``; its ``--help`` ends with the line ``example: <example>``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``add_subparsers`` of the parent parser.
+    name : str
+        Command name.
+    help : str
+        One-line summary shown in the parent's help.
+    example : str
+        A complete command line (starting with ``twoinertia``) for the epilog.
+    description : str, optional
+        Longer text of the command's own help (default ``help``).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The command's parser, with ``--debug`` (also accepted after the command).
+    """
+    p: argparse.ArgumentParser = subparsers.add_parser(
+        name,
+        help=help,
+        description=description or help,
+        epilog=f"example: {example}",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    # SUPPRESS: absent here, the top-level --debug default stays in the namespace.
+    p.add_argument(
+        "--debug",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="show the traceback of an error",
+    )
+    return p
+
+
+def add_json(p: argparse.ArgumentParser, what: str = "print one JSON object (SI units)") -> None:
+    """Add ``--json``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    what : str
+        Help text.
+    """
+    p.add_argument("--json", action="store_true", help=what)
+
+
+def add_params(p: argparse.ArgumentParser) -> None:
+    """Add ``--params FILE`` (plant parameters; default Table I).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    """
+    p.add_argument(
+        "--params",
+        metavar="FILE",
+        help="plant parameters (TOML, [plant] table; default Table I, eps = 6 mrad)",
+    )
+
+
+def add_force(p: argparse.ArgumentParser, also: str = "") -> None:
+    """Add ``--force``: implausible values (never non-finite ones) warn instead of failing.
+
+    `twoinertia.cli.main` runs the command inside `twoinertia.limits.forced`.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    also : str
+        What else the flag overrides, appended to the help (e.g. "a weak design").
+    """
+    what = "parameters outside the plausible envelope (twoinertia.limits)"
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help=f"warn instead of failing on {what}{', ' + also if also else ''}",
+    )
+
+
+def plant_params(path: str | None, *, dt: float | None = None) -> PlantParams:
+    """Table I for None, else the parameters in the TOML file ``path``, checked.
+
+    The values are checked against `twoinertia.limits.ENVELOPE` and, given
+    ``dt``, the resonance against the Nyquist frequency (warnings instead of
+    errors under ``--force``).
+
+    Parameters
+    ----------
+    path : str or None
+        Value of ``--params``.
+    dt : float, optional
+        Sampling period [s] the command runs the plant at.
+    """
+    params = PlantParams() if path is None else load_params(path)  # checks the envelope
+    if dt is not None:
+        limits.check_resonance(params, dt, source=path or "")
+    return params
+
+
+def nonnegative_int(text: str) -> int:
+    """argparse type: an integer >= 0 (a random seed).
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+    """
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
+def output_file(path: str, option: str, suffix: str) -> Path:
+    """Check, before any work, that the file ``path`` can be written as ``suffix``.
+
+    Parameters
+    ----------
+    path : str
+        The option's value.
+    option : str
+        The option, for the message (e.g. ``"--plot"``).
+    suffix : str
+        Required file name ending, e.g. ``".png"`` (case-insensitive).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    ParameterError
+        For another ending, an existing directory, or a parent directory that
+        does not exist or is not writable.
+    """
+    p = Path(path)
+    if p.suffix.lower() != suffix:
+        raise ParameterError(
+            f"{option} {path}: this writes {suffix[1:].upper()}; give a file name ending"
+            f" in {suffix}"
+        )
+    if p.is_dir():
+        raise ParameterError(f"{option} {path} is a directory; give a file name")
+    parent = p.parent
+    if not parent.is_dir():
+        raise ParameterError(f"{option} {path}: directory {parent} does not exist; create it")
+    if not os.access(parent, os.W_OK):
+        raise ParameterError(f"{option} {path}: directory {parent} is not writable")
+    return p
+
+
+def output_dir(path: str, option: str) -> Path:
+    """Check that ``path`` is a directory or can be created as one.
+
+    Parameters
+    ----------
+    path : str
+        The option's value.
+    option : str
+        The option, for the message.
+
+    Raises
+    ------
+    ParameterError
+        If ``path`` or one of its parents is an existing file.
+    """
+    p = Path(path)
+    for q in (p, *p.parents):
+        if q.exists():
+            if not q.is_dir():
+                raise ParameterError(f"{option} {path}: {q} is a file, not a directory")
+            break
+    return p
+
+
+def _strict(obj: Any) -> Any:
+    """Replace NaN/inf by None so the output is strict JSON."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_strict(v) for v in obj]
+    if hasattr(obj, "tolist"):  # numpy arrays and scalars, without importing numpy here
+        return _strict(obj.tolist())
+    return obj
+
+
+def print_json(obj: Any) -> None:
+    """Print ``obj`` as one strict JSON object on stdout (NaN and inf -> null).
+
+    Parameters
+    ----------
+    obj : Any
+        dicts, lists, numbers, strings, numpy arrays and scalars.
+    """
+    print(json.dumps(_strict(obj), indent=2, allow_nan=False))
+
+
+def progress(message: str) -> None:
+    """Print a progress line on stderr (stdout carries only results).
+
+    Parameters
+    ----------
+    message : str
+        The line.
+    """
+    print(message, file=sys.stderr, flush=True)
