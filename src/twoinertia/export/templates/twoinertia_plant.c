@@ -53,16 +53,21 @@ static double poly(const double *p, double t, int nt, double *d)
     return v;
 }
 
-/* Root of the polynomial p on [lo, hi], where p(lo) >= 0 > p(hi): safeguarded
- * Newton (bisection whenever Newton leaves the bracket). */
-static double root(const double *p, double lo, double hi, int nt)
+/* Root of the polynomial p on [lo, hi], where s p(lo) >= 0 > s p(hi) (s = +-1),
+ * given its values v_lo, v_hi there: safeguarded Newton from the secant point
+ * (bisection whenever Newton leaves the bracket). */
+static double root(const double *p, double lo, double hi, int nt, double v_lo, double v_hi,
+                   double s)
 {
-    double t = 0.5 * (lo + hi);
+    double t = lo + (hi - lo) * (v_lo / (v_lo - v_hi));
     int it;
+    if (!(lo < t && t < hi)) {
+        t = 0.5 * (lo + hi);
+    }
     for (it = 0; it < 200; ++it) {
         double d, tn;
         const double v = poly(p, t, nt, &d);
-        if (v >= 0.0) {
+        if (s * v >= 0.0) {
             lo = t;
         } else {
             hi = t;
@@ -71,36 +76,18 @@ static double root(const double *p, double lo, double hi, int nt)
             break;
         }
         tn = d != 0.0 ? t - v / d : 0.5 * (lo + hi);
+        if (fabs(tn - t) <= 1e-15 * hi) {
+            /* converged (tested before the bracket: a step onto an end of it is
+             * convergence, not a reason to bisect) */
+            tn = tn > lo ? tn : lo;
+            return hi > tn ? tn : hi;
+        }
         if (!(lo < tn && tn < hi)) {
             tn = 0.5 * (lo + hi);
-        } else if (fabs(tn - t) <= 1e-15 * hi) {
-            return tn;
         }
         t = tn;
     }
     return hi;
-}
-
-/* A zero inside (lo, hi) of the polynomial p, which changes sign there (bisection). */
-static double root_of_derivative(const double *p, double lo, double hi, int nt)
-{
-    double d;
-    double vlo = poly(p, lo, nt, &d);
-    int it;
-    for (it = 0; it < 200; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        const double vm = poly(p, mid, nt, &d);
-        if ((vm >= 0.0) == (vlo >= 0.0)) {
-            lo = mid;
-            vlo = vm;
-        } else {
-            hi = mid;
-        }
-        if (hi - lo <= 4e-16 * hi) {
-            break;
-        }
-    }
-    return 0.5 * (lo + hi);
 }
 
 /* Earliest t in [0, T] where the guard polynomial g becomes negative, or HUGE_VAL.
@@ -119,6 +106,21 @@ static double first_crossing(double g[NT], const double dg[NT], double T, int nt
     if (g[0] == 0.0 && g[1] < 0.0) {
         return 0.0;
     }
+    /* No crossing if a lower bound stays positive on (0, T]: with
+     * S = sum_{n >= 2} |g_n| T^n, g_0 + g_1 t - S t^2 / T^2 <= g(t) is concave
+     * and positive there if it is at T; the margin covers the rounding of the
+     * scan below, which would find no crossing either. */
+    {
+        double S = fabs(g[nt - 1]);
+        int n;
+        for (n = nt - 2; n > 1; --n) {
+            S = S * T + fabs(g[n]);
+        }
+        S *= T * T;
+        if (g[0] + g[1] * T - S > 1e-12 * (g[0] + fabs(g[1]) * T + S)) {
+            return HUGE_VAL;
+        }
+    }
     t_prev = 0.0;
     g_prev = g[0];
     d_prev = g[1];
@@ -128,17 +130,21 @@ static double first_crossing(double g[NT], const double dg[NT], double T, int nt
         const double gi = poly(g, ti, nt, &di);
         if (gi < 0.0) {
             double lo = t_prev;
+            double g_lo = g_prev;
             if (g_prev == 0.0 && d_prev > 0.0) {
-                lo = root_of_derivative(dg, t_prev, ti, nt);
+                /* starts on the boundary moving in, then leaves: bracket from its maximum */
+                double dm;
+                lo = root(dg, t_prev, ti, nt, d_prev, di, 1.0);
+                g_lo = poly(g, lo, nt, &dm);
             }
-            return root(g, lo, ti, nt);
+            return root(g, lo, ti, nt, g_lo, gi, 1.0);
         }
         if (d_prev < 0.0 && di > 0.0) {
             double dm;
-            const double tm = root_of_derivative(dg, t_prev, ti, nt);
+            const double tm = root(dg, t_prev, ti, nt, d_prev, di, -1.0);
             const double gm = poly(g, tm, nt, &dm);
             if (gm < 0.0) {
-                return root(g, t_prev, tm, nt);
+                return root(g, t_prev, tm, nt, g_prev, gm, 1.0);
             }
         }
         t_prev = ti;
@@ -170,20 +176,20 @@ static int advance_events(const twoinertia_plant_coef *c, double x[4], int *loc,
             s[1][i] = row_dot(M[i], x, T_M, T_ext);
         }
         for (n = 2; n < nt; ++n) {
+            const double r = 1.0 / n;
             for (i = 0; i < 4; ++i) {
-                double acc = 0.0;
-                for (j = 0; j < 4; ++j) {
-                    acc += M[i][j] * s[n - 1][j];
-                }
-                s[n][i] = acc / n;
+                s[n][i] = (M[i][0] * s[n - 1][0] + M[i][1] * s[n - 1][1] + M[i][2] * s[n - 1][2] +
+                           M[i][3] * s[n - 1][3]) *
+                          r;
             }
         }
-        /* Each guard g(t) = G [x(t); T_M; T_ext; 1] as a polynomial in t. */
+        /* Each guard g(t) = alpha dtheta(t) + beta domega(t) + gamma (G is
+         * [alpha, -alpha, beta, -beta, 0, 0, gamma]) as a polynomial in t. */
         for (j = 0; j < c->n_guards[*loc]; ++j) {
             const double *G = c->G[*loc][j];
             double tj;
             for (n = 0; n < nt; ++n) {
-                g[n] = G[0] * s[n][0] + G[1] * s[n][1] + G[2] * s[n][2] + G[3] * s[n][3];
+                g[n] = G[0] * (s[n][0] - s[n][1]) + G[2] * (s[n][2] - s[n][3]);
             }
             g[0] += G[6];
             for (n = 0; n < nt - 1; ++n) {
@@ -264,28 +270,37 @@ static int advance_interval(const twoinertia_plant_coef *c, double x[4], int *lo
 {
     const double(*Phi)[NZ] = c->Phi[c->mode[*loc]];
     double b[4];
+    double r0, v0, r1, v1;
     int i, j;
     int safe = 1;
     for (i = 0; i < 4; ++i) {
         b[i] = row_dot(Phi[i], x, T_M, T_ext);
     }
+    /* A guard g = alpha dtheta + beta domega + gamma is evaluated on the
+     * propagated state and, when needed, the start state; its slope is
+     * alpha domega (beta == 0) or, with contact damping, a row on the start z. */
+    r0 = x[0] - x[1];
+    v0 = x[2] - x[3];
+    r1 = b[0] - b[1];
+    v1 = b[2] - b[3];
     for (j = 0; j < c->n_guards[*loc]; ++j) {
-        const double g1 = row_dot(c->G_end[*loc][j], x, T_M, T_ext);
+        const double *G = c->G[*loc][j];
+        const double g1 = G[0] * r1 + G[2] * v1 + G[6];
         double d0, d1;
         if (g1 < 0.0) {
             safe = 0;
             break;
         }
-        d1 = row_dot(c->Gd_end[*loc][j], x, T_M, T_ext);
+        d1 = G[2] == 0.0 ? G[0] * v1 : row_dot(c->Gd_end[*loc][j], x, T_M, T_ext);
         if (d1 <= 0.0) { /* no minimum can lie inside: g is falling at the end */
             continue;
         }
-        d0 = row_dot(c->Gd[*loc][j], x, T_M, T_ext);
+        d0 = G[2] == 0.0 ? G[0] * v0 : row_dot(c->Gd[*loc][j], x, T_M, T_ext);
         if (d0 < 0.0) {
             /* The guard has a minimum inside the substep. The cubic Hermite
              * interpolant of g bounds it to O((rho h)^4); only a minimum that
              * comes close to zero is resolved exactly on the slow path. */
-            const double g0 = row_dot(c->G[*loc][j], x, T_M, T_ext);
+            const double g0 = G[0] * r0 + G[2] * v0 + G[6];
             if (hermite_min(g0, g1, d0 * h, d1 * h) <=
                 0.01 * (fabs(g0) + fabs(g1)) + 0.05 * (fabs(d0) + fabs(d1)) * h) {
                 safe = 0;
