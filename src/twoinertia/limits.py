@@ -348,6 +348,12 @@ def _size(n_bytes: float) -> str:
     return f"{n_bytes:.0f} B"
 
 
+# Requests this small are not checked against available_memory (reading
+# /proc/meminfo took 9 us, a tenth of a compiled BENCH-A run): a machine that
+# cannot give them raises MemoryError in numpy anyway.
+_UNCHECKED_BYTES = 64 << 20
+
+
 def check_samples(
     n: int, *, what: str = "run", bytes_per_sample: int = BYTES_PER_SAMPLE, hint: str = ""
 ) -> int:
@@ -370,6 +376,8 @@ def check_samples(
         If ``n * bytes_per_sample`` exceeds `available_memory` (a hard limit).
     """
     need = float(n) * bytes_per_sample
+    if need <= _UNCHECKED_BYTES:
+        return n
     avail = available_memory()
     if need > avail:
         raise ParameterError(
