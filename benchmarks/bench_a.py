@@ -10,8 +10,12 @@ Usage::
     python benchmarks/bench_a.py [--runs 5] [--json] [--out FILE.json]
     python benchmarks/bench_a.py --check-cache
 
-Each implementation is run once to warm up, then ``--runs`` times; the median
-wall time (``time.perf_counter``) is reported with
+Each implementation is run once to warm up (compilation or numba cache load:
+``first_s``), then timed in ``--runs`` interleaved rounds (every row in turn,
+fast rows repeated to ~20 ms per round, so that all rows see the same machine
+load); the median wall time (``time.perf_counter``) and CPU time
+(``time.process_time``, the basis of the speed ratios) of one call are
+reported with
 
     relerr = max_k |T_s[k] - T_s_truth[k]| / max_k |T_s_truth[k]|
 
@@ -26,6 +30,7 @@ With ``--json`` stdout holds exactly one JSON object with the four keys
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import statistics
@@ -60,6 +65,12 @@ def omega_ref_samples(n: int = N_STEPS, dt: float = DT) -> np.ndarray:
     return 10.0 * np.sin(2.0 * np.pi * 2.0 * (np.arange(n) * dt))
 
 
+# The benchmark's input data, sampled once for every row (numpy's sin of 4000
+# points takes 25-45 us here: a third of a compiled run, 0.1 % of the RK4 one).
+OMEGA_REF = omega_ref_samples()
+OMEGA_REF.flags.writeable = False
+
+
 def make_pi_controller(
     omega_ref: np.ndarray, K_p: float = K_P, K_i: float = K_I, dt: float = DT
 ) -> Callable[[int, float, Any], float]:
@@ -85,7 +96,7 @@ def compute_truth(params: PlantParams = PARAMS) -> dict[str, np.ndarray]:
     """The BENCH-A truth trace (event-located solve_ivp, rtol=1e-11, atol=1e-13)."""
     return simulate_plant_reference(
         params,
-        make_pi_controller(omega_ref_samples()),
+        make_pi_controller(OMEGA_REF),
         DURATION,
         DT,
         rtol=TRUTH_RTOL,
@@ -117,7 +128,7 @@ def run_scipy_per_period(params: PlantParams = PARAMS) -> np.ndarray:
         T_s = K * (d - eps) if d > eps else (K * (d + eps) if d < -eps else 0.0)
         return [w_M, w_L, (T_M - D_M * w_M - T_s) / J_M, (T_s - D_L * w_L) / J_L]
 
-    ref = omega_ref_samples().tolist()
+    ref = OMEGA_REF.tolist()
     x = np.zeros(4)
     integral = 0.0
     T_s_log = np.empty(N_STEPS)
@@ -137,7 +148,7 @@ def run_scipy_per_period(params: PlantParams = PARAMS) -> np.ndarray:
 def run_python_rk4(params: PlantParams = PARAMS, substeps: int = 10) -> np.ndarray:
     """Pure-Python fixed-step RK4, ``substeps`` per control period, plain floats; returns T_s."""
     J_M, J_L, D_M, D_L, K, eps = _coefficients(params)
-    ref = omega_ref_samples().tolist()
+    ref = OMEGA_REF.tolist()
     h = DT / substeps
     h2 = 0.5 * h
     h6 = h / 6.0
@@ -184,7 +195,7 @@ def run_twoinertia_compiled(params: PlantParams = PARAMS) -> np.ndarray:
     from twoinertia import simulate_plant
     from twoinertia.engine import VelocityPI
 
-    controller = VelocityPI(K_p=K_P, K_i=K_I, omega_ref=omega_ref_samples())
+    controller = VelocityPI(K_p=K_P, K_i=K_I, omega_ref=OMEGA_REF)
     return _trace_T_s(simulate_plant(params, controller, duration=DURATION, dt=DT))
 
 
@@ -192,7 +203,7 @@ def run_twoinertia_callable(params: PlantParams = PARAMS) -> np.ndarray:
     """`twoinertia.simulate_plant` with the plain Python PI callable; returns T_s."""
     from twoinertia import simulate_plant
 
-    controller = make_pi_controller(omega_ref_samples())
+    controller = make_pi_controller(OMEGA_REF)
     return _trace_T_s(simulate_plant(params, controller, duration=DURATION, dt=DT))
 
 
@@ -216,52 +227,87 @@ RUNNERS: dict[str, Callable[[PlantParams], np.ndarray]] = {
 }
 
 
-def measure(run: Callable[[], np.ndarray], runs: int) -> tuple[float, float, np.ndarray]:
-    """(first-call time, median of ``runs`` timed calls after it, output of the last call)."""
-    t0 = time.perf_counter()
-    out = run()
-    first = time.perf_counter() - t0
-    times = []
-    for _ in range(runs):
+# Each round times every row for about this long (fast rows repeat within a round).
+ROUND_S = 0.02
+
+
+def measure_interleaved(
+    runs: dict[str, Callable[[], np.ndarray]], rounds: int
+) -> dict[str, dict[str, Any]]:
+    """Per row: median wall and CPU time of one call, number of calls, last output.
+
+    The rows have been called once (compilation or cache load). After one
+    calibration call each, ``rounds`` rounds time every row in turn, a row
+    repeating until it has run ~`ROUND_S` (the 0.1 ms compiled row ~200 times,
+    the solvers once), so that all rows are timed under the same machine load. The CPU
+    time (``time.process_time``) of a call is what the ratios use: on a
+    shared machine a 45 ms Python run is preempted by other processes and its
+    wall time grows with their load (measured 3x), a 0.1 ms call rarely is;
+    wall-time ratios would then flatter the fast rows.
+    """
+    outs: dict[str, np.ndarray] = {}
+    reps: dict[str, int] = {}
+    for name, run in runs.items():
         t0 = time.perf_counter()
-        out = run()
-        times.append(time.perf_counter() - t0)
-    return first, statistics.median(times), out
+        outs[name] = run()
+        reps[name] = max(1, round(ROUND_S / (time.perf_counter() - t0)))
+    wall: dict[str, list[float]] = {name: [] for name in runs}
+    cpu: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(rounds):
+        for name, run in runs.items():
+            for _ in range(reps[name]):
+                t0, c0 = time.perf_counter(), time.process_time()
+                outs[name] = run()
+                c1, t1 = time.process_time(), time.perf_counter()
+                wall[name].append(t1 - t0)
+                cpu[name].append(c1 - c0)
+    return {
+        name: {
+            "median_s": statistics.median(wall[name]),
+            "median_cpu_s": statistics.median(cpu[name]),
+            "calls": len(wall[name]),
+            "out": outs[name],
+        }
+        for name in runs
+    }
 
 
 def run_benchmark(
     runs: int = 5, log: Callable[[str], None] | None = None
 ) -> tuple[dict[str, dict], float]:
-    """Run all four rows; returns (results keyed by NAMES, truth wall time [s])."""
+    """Run all four rows, interleaved; returns (results keyed by NAMES, truth wall time [s])."""
     log = log or (lambda msg: None)
     t0 = time.perf_counter()
     truth = compute_truth()
     truth_s = time.perf_counter() - t0
     log(f"truth: {truth_s:.3f} s (DOP853, rtol={TRUTH_RTOL:g}, atol={TRUTH_ATOL:g}, events)")
     results: dict[str, dict] = {}
+    runners: dict[str, Callable[[], np.ndarray]] = {}
     for name in NAMES:
         err = _import_error(name) if name.startswith("twoinertia") else None
         if err is not None:
             results[name] = {"median_s": None, "relerr": None, "error": f"not available ({err})"}
             log(f"{name}: twoinertia: not available ({err})")
             continue
-        try:
-            first, median, T_s = measure(lambda name=name: RUNNERS[name](PARAMS), runs)
-            entry = {
-                "median_s": median,
-                "relerr": relerr(T_s, truth["T_s"]),
-                "first_s": first,
-                "runs": runs,
-            }
+        t0 = time.perf_counter()
+        try:  # a failing row is reported, not fatal
+            RUNNERS[name](PARAMS)
         except Exception as exc:
             error = f"failed ({type(exc).__name__}: {exc})"
-            entry = {"median_s": None, "relerr": None, "error": error}
-        results[name] = entry
-        log(f"{name}: {entry}")
+            results[name] = {"median_s": None, "relerr": None, "error": error}
+            log(f"{name}: {results[name]}")
+            continue
+        results[name] = {"first_s": time.perf_counter() - t0}
+        runners[name] = functools.partial(RUNNERS[name], PARAMS)
+    for name, m in measure_interleaved(runners, runs).items():
+        T_s = m.pop("out")
+        results[name].update(m, relerr=relerr(T_s, truth["T_s"]), runs=runs)
+        log(f"{name}: {results[name]}")
+    results = {name: results[name] for name in NAMES}
     for name in NAMES:
         entry = results[name]
         for base in ("python_rk4_10", "scipy_per_period"):
-            num, den = results[base].get("median_s"), entry.get("median_s")
+            num, den = results[base].get("median_cpu_s"), entry.get("median_cpu_s")
             entry[f"speedup_vs_{base}"] = num / den if num and den else None
     return results, truth_s
 
@@ -270,7 +316,7 @@ def format_table(results: dict[str, dict], truth_s: float) -> str:
     lines = [
         f"BENCH-A: {N_STEPS} steps, dt = {DT * 1e3:g} ms; "
         f"truth (reference, events) {truth_s * 1e3:.0f} ms",
-        f"{'implementation':<22} {'median ms':>10} {'relerr':>10} "
+        f"{'implementation':<22} {'median ms':>10} {'cpu ms':>9} {'relerr':>10} "
         f"{'x vs rk4_10':>12} {'x vs scipy':>11}",
     ]
     for name in NAMES:
@@ -280,9 +326,11 @@ def format_table(results: dict[str, dict], truth_s: float) -> str:
             lines.append(f"{name:<22} {prefix}{e.get('error')}")
             continue
         lines.append(
-            f"{name:<22} {e['median_s'] * 1e3:10.2f} {e['relerr']:10.2e} "
+            f"{name:<22} {e['median_s'] * 1e3:10.3f} {e['median_cpu_s'] * 1e3:9.3f} "
+            f"{e['relerr']:10.2e} "
             f"{e['speedup_vs_python_rk4_10']:12.1f} {e['speedup_vs_scipy_per_period']:11.1f}"
         )
+    lines.append("(ratios of the median CPU times of one call, rows interleaved)")
     return "\n".join(lines)
 
 
@@ -383,7 +431,7 @@ def check_cache() -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add = parser.add_argument
-    add("--runs", type=int, default=5, help="timed runs after one warm-up (default 5)")
+    add("--runs", type=int, default=5, help="interleaved timing rounds (default 5)")
     add("--json", action="store_true", help="print one JSON object to stdout")
     add("--out", metavar="FILE.json", help="also write the JSON to this file")
     add("--check-cache", action="store_true", help="does a second process recompile?")
