@@ -320,6 +320,17 @@ def _run(
     """The whole run; returns (status, last step, events). See the module docstring."""
     events = 0
     held = 0.0
+    if kind != FIG7 and not use_servo and not delay:
+        # The same loop without the servo, the delay register and the extra log
+        # (BENCH-A's case: 9 us of a 109 us run, measured).
+        for k in range(log.shape[1]):
+            sense(sc, ss, xs, y)
+            u = _command(kind, c, s, y, ref, k, T_Lm[k])
+            r = log_and_advance(tab, xs, log, k, gain * u + T_add[k], T_Lm[k], d_L[k])
+            if r < 0:
+                return -r, k, events
+            events += r
+        return 0, log.shape[1], events
     for k in range(log.shape[1]):
         sense(sc, ss, xs, y)
         T_Lm_k = T_Lm[k]
