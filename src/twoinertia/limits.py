@@ -258,6 +258,19 @@ def _resonance_Hz(params: PlantParams) -> float:
     return float(resonances(params)["f_resonance_undamped_Hz"])
 
 
+@functools.lru_cache(maxsize=256)
+def _plausible(params: PlantParams, dt: float) -> bool:
+    """Whether `check_plant` has nothing to say about ``params`` at ``dt`` (cached).
+
+    Every simulate_plant call checks its plant: 3 us of a 100 us BENCH-A run.
+    """
+    return (
+        all(getattr(params, name) in rng for name, rng in ENVELOPE.items())
+        and 0.0 < dt < math.inf
+        and _resonance_Hz(params) < 0.5 / dt
+    )
+
+
 def check_plant(
     params: PlantParams, *, dt: float | None = None, force: bool = False, source: str = ""
 ) -> None:
@@ -279,6 +292,8 @@ def check_plant(
     ParameterError
         For the first value outside the envelope (unless forced).
     """
+    if isinstance(dt, float) and _plausible(params, dt):
+        return  # nothing to report: the usual case, answered from a cache
     where = f"{source}: " if source else ""
     for name, rng in ENVELOPE.items():
         value = getattr(params, name)
