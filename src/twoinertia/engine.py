@@ -337,11 +337,17 @@ def _run(
     held = 0.0
     if kind != FIG7 and not use_servo and not delay:
         # The same loop without the servo, the delay register and the extra log
-        # (BENCH-A's case: 9 us of a 109 us run, measured).
+        # (BENCH-A's case: 9 us of a 109 us run, measured), and with unit gain
+        # and nothing added, without the multiply-add on the loop's critical
+        # path (2 us more).
+        plain = gain == 1.0
+        for k in range(T_add.shape[0]):
+            plain &= T_add[k] == 0.0
         for k in range(log.shape[1]):
             sense(sc, ss, xs, y)
             u = _command(kind, c, s, y, ref, k, T_Lm[k])
-            r = log_and_advance(tab, xs, log, k, gain * u + T_add[k], T_Lm[k], d_L[k])
+            T_M = u if plain else gain * u + T_add[k]
+            r = log_and_advance(tab, xs, log, k, T_M, T_Lm[k], d_L[k])
             if r < 0:
                 return -r, k, events
             events += r
