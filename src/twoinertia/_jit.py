@@ -8,7 +8,10 @@ runtime, passing arrays between kernels costs no atomic reference-count
 updates, which otherwise dominate a small per-sample kernel (measured: 45 ns
 of a 50 ns sensor step). No fast-math flags: IEEE semantics everywhere (and
 the fused multiply-add of ``contract`` measured slower here).
-Loops that do allocate use plain ``numba.njit``.
+Loops that do allocate use plain ``numba.njit``. Measured on BENCH-A and not
+adopted: ``error_model="numpy"`` (no change: the kernels' divisions are few
+and guarded), vectorising the plant's guard rows through a loop (numba
+disables LLVM's SLP vectoriser; the loop vectoriser's version was no faster).
 """
 
 from __future__ import annotations
