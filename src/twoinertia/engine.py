@@ -39,6 +39,7 @@ A stop that no injected fault explains raises `SimulationError`.
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 from collections.abc import Callable
@@ -83,6 +84,7 @@ THETA_LIMIT = 1e9
 a 20-bit encoder count (its spacing there is 1.2e-7 rad, 50 times finer than a count)."""
 OMEGA_LIMIT = 1e5
 """Divergence bound on ``|omega_M|, |omega_L|`` [rad/s] (about a million rpm: no drive)."""
+_IDEAL = SensorConfig()  # the default (frozen: one instance serves every run)
 
 
 class Measurement(NamedTuple):
@@ -137,11 +139,12 @@ class Trace:
     def from_log(
         cls, log: np.ndarray, dt: float, events: int, extra: dict[str, np.ndarray] | None = None
     ) -> Trace:
-        """Build from the compiled log array of shape (8, n) (rows become the arrays)."""
-        n = log.shape[1]
+        """Build from the compiled log array of shape (8, n) (rows become the arrays).
+
+        ``t`` is read-only: one array is shared by the traces of equal length and ``dt``.
+        """
         cols = {name: log[i] for i, name in enumerate(_COLS)}
-        t = np.arange(n, dtype=float)
-        t *= dt
+        t = _sample_times(log.shape[1], dt)
         return cls(t=t, dt=dt, events=events, extra=extra or {}, **cols)
 
     @property
@@ -157,6 +160,16 @@ class Trace:
         return d
 
 
+@functools.lru_cache(maxsize=64)
+def _sample_times(n: int, dt: float) -> np.ndarray:
+    """``t_k = k dt``, k < n [s] (cached and read-only: building it took 4 us per run,
+    5 % of a compiled BENCH-A run)."""
+    t = np.arange(n, dtype=float)
+    t *= dt
+    t.flags.writeable = False
+    return t
+
+
 def n_steps(duration: float, dt: float) -> int:
     """Number of samples ``round(duration / dt)``; raises unless it is a whole, positive number."""
     duration = check_positive("duration", duration, "s")
@@ -170,6 +183,19 @@ def n_steps(duration: float, dt: float) -> int:
     return limits.check_samples(
         n, what=f"duration = {duration:g} s at dt = {dt:g} s", hint="give a shorter duration"
     )
+
+
+@kernel
+def _all_finite(a):
+    """Whether every element of the 1-D array ``a`` is finite (``x - x`` is 0 only then).
+
+    Compiled: 0.4 us for 4000 samples against 2.6 us for numpy's
+    ``flatnonzero(~isfinite(a))``, which now only names the first bad sample.
+    """
+    ok = True
+    for i in range(a.shape[0]):
+        ok &= a[i] - a[i] == 0.0
+    return ok
 
 
 def input_array(name: str, value: Any, n: int, dt: float) -> np.ndarray:
@@ -199,6 +225,8 @@ def input_array(name: str, value: Any, n: int, dt: float) -> np.ndarray:
         out = arr.astype(float, copy=False)
         if out.shape != (n,):
             raise ParameterError(f"{name} must have length n_steps = {n}, got shape {out.shape}")
+    if _all_finite(out):
+        return out
     bad = np.flatnonzero(~np.isfinite(out))
     if bad.size:
         k = int(bad[0])
@@ -342,6 +370,23 @@ def _run(
     held = 0.0
     valid = 1.0
     faulty = fault[0] != 0.0
+    if kind != FIG7 and not use_servo and not delay and not faulty:
+        # The same loop without the servo, the delay register and the extra log
+        # (BENCH-A's case: 9 us of a 109 us run, measured), and with unit gain
+        # and nothing added, without the multiply-add on the loop's critical
+        # path (2 us more).
+        plain = gain == 1.0
+        for k in range(T_add.shape[0]):
+            plain &= T_add[k] == 0.0
+        for k in range(log.shape[1]):
+            sense(sc, ss, xs, y)
+            u = _command(kind, c, s, y, ref, k, T_Lm[k], valid)
+            T_M = u if plain else gain * u + T_add[k]
+            r = log_and_advance(tab, xs, log, k, T_M, T_Lm[k], d_L[k])
+            if r < 0:
+                return -r, k, events
+            events += r
+        return 0, log.shape[1], events
     for k in range(log.shape[1]):
         if faulty:  # the controller's encoders see xm; the servo reads its own
             valid = inject(fault, fault_state, k, xs, xm)
@@ -720,7 +765,7 @@ def _setup(
         raise ParameterError(f"sensors must be a SensorConfig, got {type(sensors).__name__}")
     n = n_steps(duration, dt)
     limits.check_plant(params, dt=dt)
-    sensors = sensors or SensorConfig()
+    sensors = sensors or _IDEAL
     return (
         n,
         plant_table(params, dt),

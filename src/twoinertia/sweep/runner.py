@@ -34,6 +34,7 @@ import os
 import re
 import sys
 import time
+import uuid
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -390,11 +391,14 @@ def _run_chunks(
     import pyarrow.parquet  # noqa: F401  (imported before the first result arrives)
     from distributed import as_completed
 
+    # A fresh token per call: a key cancelled by an interrupted call is released by the
+    # scheduler asynchronously, and the same key submitted again meanwhile is cancelled too.
+    token = uuid.uuid4().hex[:8]
     futures = {}
     for i in todo:
         runs, values = p.chunk(i)
         task = ChunkTask(i, ctx, runs, values)
-        key = f"twoinertia-sweep-{spec.fingerprint[:12]}-{i:05d}"
+        key = f"twoinertia-sweep-{spec.fingerprint[:12]}-{token}-{i:05d}"
         futures[client.submit(compute_chunk, task, key=key, pure=False, retries=3)] = i
     written: set[int] = set()
     try:
