@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.stats
+import scipy.special
 from numpy.typing import NDArray
 
 __all__ = ["CONFIDENCE", "grid_step", "mean_interval", "robust_std", "t_quantile", "two_levels"]
@@ -42,10 +42,14 @@ def two_levels(x: NDArray[np.float64]) -> tuple[float, float, float]:
 
 
 def t_quantile(dof: float) -> float:
-    """Two-sided Student-t quantile of `CONFIDENCE` (normal quantile for dof = inf)."""
+    """Two-sided Student-t quantile of `CONFIDENCE` (normal quantile for dof = inf).
+
+    From `scipy.special` (the functions behind ``scipy.stats.t.ppf`` and
+    ``norm.ppf``, same values): importing `scipy.stats` costs 0.4 s.
+    """
     if not math.isfinite(dof):
-        return float(scipy.stats.norm.ppf(0.5 + CONFIDENCE / 2))
-    return float(scipy.stats.t.ppf(0.5 + CONFIDENCE / 2, max(dof, 1.0)))
+        return float(scipy.special.ndtri(0.5 + CONFIDENCE / 2))
+    return float(scipy.special.stdtrit(max(dof, 1.0), 0.5 + CONFIDENCE / 2))
 
 
 def mean_interval(values: NDArray[np.float64]) -> tuple[float, float, tuple[float, float]]:
