@@ -57,7 +57,7 @@ from twoinertia.faults import N_COEF as FAULT_N_COEF
 from twoinertia.faults import Fault, inject
 from twoinertia.params import PlantParams, check_finite, check_positive
 from twoinertia.plant import initial_state, joint_torque, plant_advance, plant_table
-from twoinertia.sensors import SensorConfig, quantize, sense
+from twoinertia.sensors import VEL_IDEAL, SensorConfig, quantize, sense
 from twoinertia.supervisor import describe
 
 __all__ = [
@@ -378,9 +378,13 @@ def _run(
         plain = gain == 1.0
         for k in range(T_add.shape[0]):
             plain &= T_add[k] == 0.0
+        # Ideal sensing reads the state itself (its first four entries are y's).
+        ideal = sc[1] == VEL_IDEAL and sc[0] == 0.0
+        yv = xs if ideal else y
         for k in range(log.shape[1]):
-            sense(sc, ss, xs, y)
-            u = _command(kind, c, s, y, ref, k, T_Lm[k], valid)
+            if not ideal:
+                sense(sc, ss, xs, y)
+            u = _command(kind, c, s, yv, ref, k, T_Lm[k], valid)
             T_M = u if plain else gain * u + T_add[k]
             r = log_and_advance(tab, xs, log, k, T_M, T_Lm[k], d_L[k])
             if r < 0:
