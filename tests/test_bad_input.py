@@ -551,6 +551,28 @@ API_CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     ("design-dt", _design(dt=-1.0), ParameterError, r"\bdt\b"),
     ("design-fvel", _design(f_vel_Hz=5000.0), ParameterError, "f_vel_Hz"),
     ("experiment-1e9", _exp(duration=1e9), ParameterError, "duration"),  # issue
+    ("experiment-seed-api", _exp(seed=-1), ParameterError, "seed = -1"),
+    ("experiment-seed-float", _exp(seed=1.5), ParameterError, "seed = 1.5"),
+    (
+        "backlash-experiment-seed",
+        lambda: __import__("twoinertia.ident.experiments").ident.experiments.backlash_experiment(
+            PlantParams(), seed=-2
+        ),
+        ParameterError,
+        "seed = -2",
+    ),
+    (
+        "run_bench-seed",
+        lambda: __import__("twoinertia").run_bench(
+            PlantParams(),
+            __import__("twoinertia").design_controller(PlantParams()),
+            0.0,
+            0.01,
+            seed=-4,
+        ),
+        ParameterError,
+        "seed = -4",
+    ),
     (
         "n_steps",
         lambda: __import__("twoinertia.engine").engine.n_steps(1e12, 5e-4),

@@ -62,6 +62,7 @@ from twoinertia.blocks import LowPass1
 from twoinertia.controller import ControllerDesign
 from twoinertia.engine import LoadServo, Trace, n_steps, simulate
 from twoinertia.faults import Fault
+from twoinertia.limits import check_seed
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
 from twoinertia.sensors import SensorConfig
 
@@ -258,7 +259,7 @@ def run_bench(
     if not isinstance(config, BenchConfig):
         raise ParameterError(f"config must be a BenchConfig, got {type(config).__name__}")
     n = n_steps(duration, design.dt)
-    run = bench_run(design, config, seed, n)
+    run = bench_run(design, config, check_seed("seed", seed), n)
     fault = config.fault
     sensor_fault = fault if fault is not None and fault.kind == "torque_sensor" else None
     trace = simulate(

@@ -54,6 +54,7 @@ import contextlib
 import contextvars
 import functools
 import math
+import numbers
 import os
 import sys
 import warnings
@@ -410,14 +411,18 @@ def check_seed(name: str, seed: Any) -> int:
     name : str
         The setting or option, for the message.
     seed : int
-        The seed.
+        The seed (a Python or numpy integer).
+
+    Returns
+    -------
+    int
     """
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise ParameterError(
             f"{name} = {seed!r}: a random seed must be an integer >= 0;"
             f" give e.g. {name.split()[-1]} = 0"
         )
-    return seed
+    return int(seed)
 
 
 def check_frequency(name: str, f_Hz: float, dt: float, *, force: bool = False) -> float:

@@ -40,6 +40,7 @@ import scipy.signal
 from numpy.typing import NDArray
 
 from twoinertia.engine import Trace, VelocityPI, n_steps, simulate_plant
+from twoinertia.limits import check_seed
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
 from twoinertia.sensors import SensorConfig, quantize_angles
 
@@ -197,6 +198,7 @@ def frf_experiment(
     feedforward), the excitation and the noise are added to its output
     (``T_M_add``).
     """
+    seed = check_seed("seed", seed)
     check_nonnegative("noise_Nm", noise_Nm, "N m")
     check_nonnegative("preload_Nm", preload_Nm, "N m")
     n = n_steps(duration, dt)
@@ -298,6 +300,7 @@ def backlash_experiment(
     coasts while the motor reverses, and the other flank catches it. The
     crossing is free flight, ``T_s == 0`` (check ``T_s`` in the result).
     """
+    seed = check_seed("seed", seed)
     check_positive("speed_rad_s", speed_rad_s, "rad/s")
     check_positive("reversal_period_s", reversal_period_s, "s")
     check_positive("loop_Hz", loop_Hz, "Hz")
