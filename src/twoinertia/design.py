@@ -70,6 +70,7 @@ __all__ = [
     "design_controller",
     "design_summary",
     "evaluate_design",
+    "ideal_loop",
     "ideal_variant",
 ]
 
@@ -144,8 +145,20 @@ def _bench_loop(design: ControllerDesign, params: PlantParams) -> LinearLoop:
     return linear_loop(design, params.replace(eps=0.0), design.delay, design.sensors())
 
 
-def _ideal_loop(design: ControllerDesign, params: PlantParams) -> LinearLoop:
-    """The ideal Section IV loop: no delay (observers aligned for it), ideal velocities."""
+def ideal_loop(design: ControllerDesign, params: PlantParams) -> LinearLoop:
+    """The ideal Section IV loop: no delay (observers aligned for it), ideal velocities.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The controller (its delay is dropped).
+    params : PlantParams
+        The plant (its backlash closed).
+
+    Returns
+    -------
+    LinearLoop
+    """
     return linear_loop(design.replace(delay=False), params.replace(eps=0.0), False, None)
 
 
@@ -171,7 +184,7 @@ def _fit_ldob(
     for f in _LDOB_GRID_HZ:
         cand = design.replace(f_ldob_Hz=f)
         ltc = cand.replace(mode="ltc")
-        loop = _ideal_loop(ltc, params) if ideal else _bench_loop(ltc, params)
+        loop = ideal_loop(ltc, params) if ideal else _bench_loop(ltc, params)
         if loop.max_pole_radius() < 1.0 and _torque_ms(loop) <= c.max_Ms:
             return cand
     return None
@@ -228,7 +241,7 @@ def _fastest_pi(
         st = _fits_torque_loop(d, params, c)
         if st is None:
             return None
-        if _step(_ideal_loop(d, params), c).overshoot_pct > c.max_overshoot_pct:
+        if _step(ideal_loop(d, params), c).overshoot_pct > c.max_overshoot_pct:
             return None
         return st.settling_time_s, d
 
@@ -501,7 +514,7 @@ def evaluate_design(
     ltc = _bench_loop(design.replace(mode="ltc"), params)
     ms_v, r_v = _velocity_ms(jtc)
     ms_j, ms_l = _torque_ms(jtc), _torque_ms(ltc)
-    bench, ideal = _step(jtc, c), _step(_ideal_loop(design, params), c)
+    bench, ideal = _step(jtc, c), _step(ideal_loop(design, params), c)
     rep = loop_report(design.replace(mode="jtc"), params.replace(eps=0.0), design.delay,
                       design.sensors())  # fmt: skip
     stable_ltc = ltc.max_pole_radius() < 1.0

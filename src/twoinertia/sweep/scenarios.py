@@ -447,7 +447,7 @@ def _loop(task: ChunkTask) -> dict[str, np.ndarray]:
     """A chunk of linear analyses (`twoinertia.design.evaluate_design`)."""
     # evaluate_design's stability flags are the bench loop's; its ideal step comes from
     # this loop, whose stability it does not report.
-    from twoinertia.design import _ideal_loop, evaluate_design
+    from twoinertia.design import evaluate_design, ideal_loop
 
     ctx = task.context
     n = task.runs.size
@@ -459,7 +459,7 @@ def _loop(task: ChunkTask) -> dict[str, np.ndarray]:
             ev = evaluate_design(design, plant)
         except TwoInertiaError:
             continue
-        stable_ideal = _ideal_loop(design, plant).max_pole_radius() < 1.0
+        stable_ideal = ideal_loop(design, plant).max_pole_radius() < 1.0
         if not (ev.meets["stable_jtc"] and ev.meets["stable_ltc"] and stable_ideal):
             status[i] = "unstable"
             continue
