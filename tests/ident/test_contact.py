@@ -14,11 +14,12 @@ import math
 
 import numpy as np
 import pytest
+import scipy.optimize
 
 from ident.generators import ReversalSpec, reversal_log
 from ident.matrix import ISSUE_CELLS, LIMIT_REL, cell, evaluate, random_cells
 from twoinertia.ident import Log, LogError, identify_backlash
-from twoinertia.ident.contact import backlash_angle, torque_balance
+from twoinertia.ident.contact import _level, backlash_angle, torque_balance
 
 # The balance is exact up to O(dt^2) terms of the difference formulas; with the
 # impacts' ringing at a few hundred Hz that is a few 1e-3 of the impact torque.
@@ -80,6 +81,29 @@ def test_backlash_angle_sits_at_plus_minus_eps_in_contact(exact_run):
     assert np.ptp(d["T_s"][1:-1][ok][side > 0] / spec.K) > 5 * ANGLE_ATOL
 
 
+@pytest.mark.parametrize("side", [1, -1])
+def test_level_of_a_chattering_window_counts_only_the_closed_samples(side):
+    # Reference: the construction. Closed samples sit at phi = L with the open
+    # angle x = L + T_s/K outside (T_s >= 0 pushing); open ones have phi = x
+    # inside the gap. Two thirds open, as in the bouncing corner of the matrix.
+    rng = np.random.default_rng(3)
+    L, n = side * 5e-4 + 0.3, 300
+    open_ = rng.random(n) < 2 / 3
+    x = np.where(open_, L - side * rng.uniform(0, 8e-5, n), L + side * rng.uniform(0, 2e-5, n))
+    phi = np.where(open_, x, L)
+    assert abs(np.mean(phi) - L) > 1e-5  # the plain mean is pulled into the gap
+    assert _level(phi, x, side) == pytest.approx(L, abs=1e-15)
+    # With noise on phi the root still solves the fixed point, checked by brentq.
+    noisy = phi + 1e-6 * rng.standard_normal(n)
+    root = _level(noisy, x, side)
+
+    def g(lv: float) -> float:
+        return float(np.mean(noisy + side * np.maximum(side * (lv - x), 0.0))) - lv
+
+    ref = scipy.optimize.brentq(g, L - 1e-3, L + 1e-3, xtol=1e-15)
+    assert root == pytest.approx(ref, abs=1e-13)
+
+
 REPRESENTATIVE = [
     "base",
     "a=500",
@@ -93,6 +117,8 @@ REPRESENTATIVE = [
     "damped contact",
     "P-pseudo, delay",
     "corner a=500 r=0.3 K=1000 eps=0.5m harsh",
+    # A light load bouncing on a stiff gear through every contact phase.
+    "corner a=5 r=0.3 K=1000 eps=0.5m",
     "corner a=5 r=5 K=30 eps=10m harsh",
     *ISSUE_CELLS,
 ]

@@ -46,8 +46,12 @@ Plateaus
    constants: impact bounces and the separation fall outside. ``tol`` is
    ``TOL_SIGMAS`` times the scatter of ``phi_s`` in the windows (iterated from
    a tenth of the gap, at least ``TOL_FLOOR`` of it).
-3. The level of a phase is the mean of ``phi`` over its window; ``eps`` is half
-   the distance between the mean levels of the two sides.
+3. The level of a phase is the mean of ``phi`` over its window, corrected for
+   the samples where the gear was open (`_level`): a light load on a stiff
+   gear bounces off the flank through the whole phase (elastic impacts, the
+   motor catching up), and in the gap ``phi`` is the plain torsion, inside
+   ``+-eps``. ``eps`` is half the distance between the mean levels of the
+   two sides.
 4. Separation ``t1`` and contact ``t2`` of each crossing are where ``T_s_hat``
    returns to and leaves zero (the same noise-aware threshold).
 
@@ -60,8 +64,8 @@ Uncertainty
 -----------
 The 95 % interval combines, in quadrature: the scatter of the plateau levels
 (Student t, both sides); the encoder resolution (each level may keep up to a
-count of quantization error); a settling term, the difference of the means of
-the two halves of each window (bounces or a departure left in the window);
+count of quantization error); a settling term, the difference of the levels
+of the two halves of each window (bounces or a departure left in the window);
 and the model's uncertainty (``model_std`` of ``J_M, D_M, K, c_contact``)
 propagated through the exact sensitivities of the plateau means.
 
@@ -73,9 +77,10 @@ plateaus, opposite under a triangle reference) and one in ``K`` by ``r`` times
 the mean ``T_s / K`` difference; both are in the propagated interval when
 ``model_std`` is given. Unmodelled motor-side friction (Coulomb) or a torque
 that is not the applied one (a delay between command and log) bias it
-likewise. A contact phase must settle: the window needs ``MIN_WINDOW_TAUS``
-filter time constants after the last impact bounce (the reversal period must
-be several times the bounce train). Measured bias and coverage: the tables in
+likewise. A contact phase must show a plateau: a window of ``MIN_WINDOW_TAUS``
+filter time constants where ``phi_s`` stays in the band (bounces within it are
+corrected for by `_level`, which takes the angles' error to be zero-mean on
+open samples, as quantization is). Measured bias and coverage: the tables in
 `twoinertia.ident.backlash` and ``docs/identification.md``.
 """
 
@@ -236,8 +241,44 @@ def _window(
     return (b, e) if e - b + 1 >= shortest else None
 
 
-def _levels(phi: NDArray[np.float64], windows: list[tuple[int, int]]) -> NDArray[np.float64]:
-    return np.array([float(np.mean(phi[b : e + 1])) for b, e in windows])
+def _level(phi: NDArray[np.float64], x: NDArray[np.float64], side: int) -> float:
+    """Contact level ``L`` of one window: the root of ``L = mean(phi + side max(side (L - x), 0))``.
+
+    ``phi`` is ``L`` in contact, where ``side (x - L) = T_s / K >= 0``, and
+    ``x`` (`backlash_angle` with ``T_s = 0``) in the gap, where ``side (L - x)
+    > 0``; so ``phi = L - side max(side (L - x), 0)`` on every sample, open or
+    closed, and the mean of ``phi`` alone is pulled into the gap by the open
+    samples of a chattering contact. The right side is piecewise linear in
+    ``L`` with slope the open fraction: with ``k`` of the ``n`` sorted
+    ``side x`` below it, ``side L = (n side mean(phi) - S_k) / (n - k)``
+    (``S_k`` their sum), the one ``k`` that brackets it. Quantization noise of
+    ``x`` averages out on open samples; on closed ones with ``T_s / K`` below
+    a count it adds at most a sixth of a count (inside the resolution term).
+    """
+    n = phi.size
+    m = side * float(np.mean(phi))
+    xs = np.sort(side * x)
+    S = np.concatenate(([0.0], np.cumsum(xs)))
+    k = np.arange(n)
+    L = (n * m - S[:-1]) / (n - k)
+    below = np.concatenate(([-np.inf], xs[:-1]))
+    ok = np.flatnonzero((below <= L) & (L <= xs))
+    # No root (mean T_s of the wrong sign, noise only): the plain mean.
+    return side * float(L[ok[0]]) if ok.size else side * m
+
+
+def _levels(
+    phi: NDArray[np.float64],
+    x: NDArray[np.float64],
+    windows: list[tuple[int, int]],
+    sides: NDArray[np.int_],
+) -> NDArray[np.float64]:
+    return np.array(
+        [
+            _level(phi[b : e + 1], x[b : e + 1], int(s))
+            for (b, e), s in zip(windows, sides, strict=True)
+        ]
+    )
 
 
 def _phases(
@@ -414,7 +455,9 @@ def contact_estimate(
                 f *= 2.0
     windows = [w for _, w in pl.found]
     sides = np.array([pl.phases[p][2] for p, _ in pl.found])
-    levels = _levels(phi, windows)
+    # The angle the samples would show were the gear open (`_level`).
+    x_open = backlash_angle(log, model, np.zeros_like(T_s))
+    levels = _levels(phi, x_open, windows, sides)
 
     def eps_of(lv: NDArray[np.float64]) -> float:
         return 0.5 * float(np.mean(lv[sides > 0]) - np.mean(lv[sides < 0]))
@@ -429,14 +472,12 @@ def contact_estimate(
     n_side = {s: np.count_nonzero(sides == s) for s in (1, -1)}
     se2 = 0.25 * (var[1][0] + var[-1][0] + count**2 / 12.0 * (1.0 / n_side[1] + 1.0 / n_side[-1]))
     # Settling: a window that still holds impact bounces or the start of the
-    # departure has halves with different means; their mean difference, taken
+    # departure has halves with different levels; their mean difference, taken
     # as a standard error, stands for the bias the band may have let through.
-    halves = np.array(
-        [
-            float(np.mean(phi[(b + e) // 2 + 1 : e + 1]) - np.mean(phi[b : (b + e) // 2 + 1]))
-            for b, e in windows
-        ]
-    )
+    middle = [(b + e) // 2 for b, e in windows]
+    halves = _levels(
+        phi, x_open, [(m + 1, e) for m, (_, e) in zip(middle, windows, strict=True)], sides
+    ) - _levels(phi, x_open, [(b, m) for m, (b, _) in zip(middle, windows, strict=True)], sides)
     se2 += 0.25 * float(np.mean(halves**2)) * (1.0 / n_side[1] + 1.0 / n_side[-1])
     dof = _welch_dof(var[1], var[-1])
     h_stat = t_quantile(dof) * math.sqrt(se2) if math.isfinite(se2) else math.nan
@@ -449,7 +490,9 @@ def contact_estimate(
             continue
         step = _REL_STEP * _scale(model, key, log.dt)
         pert = model.replace(**{key: getattr(model, key) + step})
-        lv = _levels(backlash_angle(log, pert, torque_balance(log, pert)), windows)
+        phi_pert = backlash_angle(log, pert, torque_balance(log, pert))
+        x_pert = backlash_angle(log, pert, np.zeros_like(T_s))
+        lv = _levels(phi_pert, x_pert, windows, sides)
         var_model += ((eps_of(lv) - eps) / step * float(std)) ** 2
     h_model = t_quantile(math.inf) * math.sqrt(var_model)
     half = math.hypot(h_stat, h_model) if math.isfinite(h_stat) else math.nan
