@@ -170,12 +170,14 @@ def csv_speed() -> dict:
     out: dict = {"rows": n}
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "big.csv"
+        # A plausible log (`check_units`): the load follows the motor within 1 mrad.
+        theta_M = np.cumsum(rng.normal(size=n)) * 1e-3
         write_log_csv(
             path,
             np.arange(n) * 5e-4,
             rng.normal(size=n),
-            np.cumsum(rng.normal(size=n)) * 1e-3,
-            np.cumsum(rng.normal(size=n)) * 1e-3,
+            theta_M,
+            theta_M - 1e-3 * rng.normal(size=n),
         )
         read_log(path)  # import pyarrow once
         for label, clock in (("wall", time.perf_counter), ("cpu", time.process_time)):

@@ -464,3 +464,42 @@ def test_unquantized_and_radian_logs_are_not_taken_for_degrees(tmp_path):
         wide = scale * c["theta_M"]
         np.savez(tmp_path / "u.npz", **{**c, "theta_M": wide, "theta_L": wide - c["theta_L"]})
         read_log(tmp_path / "u.npz")  # no error, no warning
+
+
+@pytest.mark.parametrize("moves", ["always", "seldom"])
+def test_degree_steps_are_found_in_long_logs(tmp_path, moves):
+    # Long enough that the degree check samples every k-th step; an angle that
+    # moves in only a few hundred of them is checked on all its steps.
+    # Reference: the quantum 360 / 2**20 deg of the steps written here.
+    n, bits = 100_000, 20
+    rng = np.random.default_rng(5)
+    q = 2 * math.pi / 2**bits
+    if moves == "always":
+        counts = np.cumsum(rng.integers(1, 4, n))
+    else:
+        counts = np.zeros(n)
+        counts[rng.choice(n, 300, replace=False)] = 1
+        counts = np.cumsum(counts)
+    theta_M = counts * q
+    theta_L = (counts - np.round(rng.normal(0, 1e-3, n) / q)) * q
+    cols = {"t": np.arange(n) * DT, "tau_M": rng.normal(0, 0.1, n)}
+    np.savez(tmp_path / "rad.npz", **cols, theta_M=theta_M, theta_L=theta_L)
+    read_log(tmp_path / "rad.npz")  # radians: no warning, no error
+    np.savez(tmp_path / "deg.npz", **cols, theta_M=np.degrees(theta_M), theta_L=np.degrees(theta_L))
+    assert f"360/2**{bits}" in _error(tmp_path / "deg.npz")
+
+
+@pytest.mark.parametrize("where", [1, 77_777, 99_998])
+def test_one_off_step_in_a_long_csv_is_found_by_row(tmp_path, where):
+    # Reference: the one time stamp moved here (row where + 1, 1-based).
+    n = 100_000
+    c = {k: np.resize(v, n) for k, v in _columns().items()}
+    t = np.arange(n) * DT
+    t[where] += 0.4 * DT
+    path = tmp_path / "long.csv"
+    write = {"t": t, "tau_M": c["tau_M"], "theta_M": c["theta_M"], "theta_L": c["theta_M"] - 1e-4}
+    np.savetxt(path, np.column_stack(list(write.values())), delimiter=",", fmt="%.17g",
+               header=",".join(write), comments="")  # fmt: skip
+    msg = _error(path)
+    assert f"not uniformly sampled: step at row {where + 1} (line {where + 2})" in msg
+    assert "2 step(s) off" in msg

@@ -101,8 +101,9 @@ def _validate(
     if n == 0:
         raise LogError(f"{source}: empty log: no data rows")
     for name, a in columns.items():
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
+        finite = np.isfinite(a)
+        if not finite.all():
+            bad = np.flatnonzero(~finite)
             i = int(bad[0])
             raise LogError(
                 f"{source}: {where(i)}, column {name!r}: value {float(a[i])!r} is not finite"
@@ -112,17 +113,20 @@ def _validate(
         raise LogError(f"{source}: log has 1 sample; at least 2 are needed to define the time step")
     t = columns[col_t]
     step = np.diff(t)
-    nonpos = np.flatnonzero(step <= 0.0)
-    if nonpos.size:
-        i = int(nonpos[0]) + 1
+    lo, hi = float(step.min()), float(step.max())
+    if lo <= 0.0:
+        i = int(np.flatnonzero(step <= 0.0)[0]) + 1
         raise LogError(
             f"{source}: time column {col_t!r} is not increasing at {where(i)}:"
             f" t = {float(t[i])!r} s follows t = {float(t[i - 1])!r} s"
         )
-    dt = float(np.median(step))
-    tol = DT_REL_TOL * dt + 8.0 * np.finfo(float).eps * float(np.max(np.abs(t)))
-    off = np.flatnonzero(np.abs(step - dt) > tol)
-    if off.size:
+    dt = float(np.median(step, overwrite_input=True))  # step is reordered from here on
+    # t increases: its largest magnitude is at an end.
+    tol = DT_REL_TOL * dt + 8.0 * np.finfo(float).eps * max(abs(float(t[0])), abs(float(t[-1])))
+    # Subtracting dt is monotone: the extreme steps decide (no pass over |step - dt|).
+    if hi - dt > tol or dt - lo > tol:
+        step = np.diff(t)
+        off = np.flatnonzero(np.abs(step - dt) > tol)
         i = int(off[0]) + 1
         raise LogError(
             f"{source}: time column {col_t!r} is not uniformly sampled: step at {where(i)}"
@@ -263,6 +267,9 @@ def require_excitation(log: Log, column: str = "tau_M") -> None:
 
 
 def _whole_numbers(a: NDArray[np.float64]) -> bool:
+    head = a[:64]  # most logs of radians show it at once, without a pass over the column
+    if not np.all(head == np.round(head)):
+        return False
     return bool(np.all(a == np.round(a)) and np.any(np.abs(np.diff(a)) >= 1.0))
 
 
@@ -282,9 +289,22 @@ def _quantum_bits(steps: NDArray[np.float64], full_turn: float) -> int | None:
     return None
 
 
-def _degree_bits(steps: NDArray[np.float64]) -> int | None:
+# Angle steps `_degree_bits` draws its distinct values from: about this many
+# per column, spread evenly over the record (all steps when fewer of them move;
+# sorting all of a long log's steps was a third of the CSV fast path's checks).
+_DEGREE_SAMPLE = 1 << 14
+
+
+def _degree_bits(angles: list[NDArray[np.float64]]) -> int | None:
     """b if the angle steps are multiples of ``360 / 2**b`` deg but of no radian quantum."""
-    pos = np.unique(steps[steps > 0.0])  # sorted: a sample across the whole range
+    parts = []
+    for a in angles:
+        k = max(1, (a.size - 1) // _DEGREE_SAMPLE)
+        steps = np.abs(a[1::k] - a[:-1:k])  # every k-th step
+        if k > 1 and np.count_nonzero(steps) < _DEGREE_SAMPLE // 4:
+            steps = np.abs(np.diff(a))  # an angle that seldom moves: all its steps
+        parts.append(steps[steps > 0.0])
+    pos = np.unique(np.concatenate(parts))  # sorted: a sample across the whole range
     pos = pos[np.linspace(0, pos.size - 1, min(pos.size, 200)).astype(int)] if pos.size else pos
     if pos.size == 0 or _quantum_bits(pos, 2.0 * math.pi) is not None:
         return None
@@ -353,8 +373,7 @@ def check_units(
                     " encoder counts? give --encoder-bits N (encoder_bits=N)"
                 )
         if angle_unit == "rad":
-            steps = np.concatenate([np.abs(np.diff(raw[c])) for c in angles])
-            b = _degree_bits(steps)
+            b = _degree_bits([raw[c] for c in angles])
             if b is not None:
                 bad(
                     f"the smallest angle step is 360/2**{b}: angles in degrees of a {b}-bit"
@@ -368,10 +387,11 @@ def check_units(
             " elastic twist): angles in degrees (give --angle-unit deg), encoder counts"
             " (give --encoder-bits N) or wrapped at +-pi (unwrap them)?"
         )
-    used = [c for c in COLUMNS if c in raw and np.ptp(raw[c]) > 0.0]
+    # A column that varies (its ends differ, or else its range is not zero).
+    used = [c for c in COLUMNS if c in raw and (raw[c][0] != raw[c][-1] or np.ptp(raw[c]) > 0.0)]
     for i, a in enumerate(used):
         for b_ in used[i + 1 :]:
-            if np.array_equal(raw[a], raw[b_]):
+            if raw[a][0] == raw[b_][0] and np.array_equal(raw[a], raw[b_]):
                 bad(
                     f"columns {col(a, a)!r} and {col(b_, b_)!r} hold identical values: one"
                     " column copied into the other? map the right ones with --col NAME=COLUMN"
@@ -404,17 +424,19 @@ def _read_csv_fast(path: Path, wanted: list[str], optional: list[str]) -> dict[s
         return None
     names = wanted + [c for c in optional if c in by_name]
     try:
-        table = pacsv.read_csv(
-            path,
-            read_options=pacsv.ReadOptions(skip_rows=skip),
-            convert_options=pacsv.ConvertOptions(
-                include_columns=[by_name[c] for c in names],
-                column_types={by_name[c]: pa.float64() for c in names},
-                null_values=[],
-                strings_can_be_null=False,
-                quoted_strings_can_be_null=False,
-            ),
-        )
+        # Memory-mapped: the parser reads the page cache, no copy of the file.
+        with pa.memory_map(str(path), "r") as src:
+            table = pacsv.read_csv(
+                src,
+                read_options=pacsv.ReadOptions(skip_rows=skip),
+                convert_options=pacsv.ConvertOptions(
+                    include_columns=[by_name[c] for c in names],
+                    column_types={by_name[c]: pa.float64() for c in names},
+                    null_values=[],
+                    strings_can_be_null=False,
+                    quoted_strings_can_be_null=False,
+                ),
+            )
     except (pa.ArrowException, OSError, ValueError):
         return None
     out = {}
@@ -422,7 +444,9 @@ def _read_csv_fast(path: Path, wanted: list[str], optional: list[str]) -> dict[s
         col = table.column(by_name[c])
         if col.null_count:
             return None
-        out[c] = col.to_numpy().astype(float, copy=False)
+        # One buffer, then a zero-copy read-only view (four times faster than
+        # to_numpy's concatenation of the chunks; `Log` keeps it without a copy).
+        out[c] = col.combine_chunks().to_numpy()
     return out
 
 
