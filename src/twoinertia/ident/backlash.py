@@ -35,17 +35,18 @@ one count))::
     K = 1000 N m/rad                 +0.00       +2.6              +2.3
     eps = 0.5 mrad                   +0.09      no traversal      no traversal
     load Coulomb 0.05 N m            -0.00      +20.2             +20.0
-    16-bit encoders                  -0.11       -0.1              -0.5
+    16-bit encoders                  -0.05       -0.1              -0.4
     issue: impact ringing            -0.01      +21.5             +21.4
     issue: Coulomb load, sine        -0.01      +13.0             +12.8
     impact chatter (a=5, J_L/J_M=0.3,
-      K=1000, eps=0.5 mrad)          -2.79      -1.3              -2.1
+      K=1000, eps=0.5 mrad)          +0.10      -1.3              -2.1
 
-37 of 38 cells meet the requirement; the one that does not is the chatter
-cell, where the light load never settles on the flank (the gear is open
-two thirds of the time in the settled windows). The 95 % interval of the
-contact estimate covered the truth in 95.0 % of 200 random cells with the
-exact model and 93.0 % with a model drawn from its stated standard errors.
+All 38 cells meet the requirement. In the chatter cell the light load never
+settles on the flank (the gear is open two thirds of the time in the settled
+windows); the contact levels count only the closed samples there (the plain
+window means gave -2.79 %). The 95 % interval of the contact estimate covered
+the truth in 96.5 % of 200 random cells with the exact model and 94.5 % with
+a model drawn from its stated standard errors.
 """
 
 from __future__ import annotations

@@ -21,10 +21,12 @@ and the option that fixes it, or warns under ``force`` /
 `twoinertia.limits.forced`. A UTF-8 byte-order mark is accepted; a file
 separated by ``;``, tabs or ``|`` is named as such.
 
-CSV is parsed by pyarrow's multithreaded C++ reader (`read_log` measured over
-20x the pure-Python reader on a 400 000-row log: ``benchmarks/bench_ident.py``).
-If it refuses the file, or the columns fail validation, the file is read
-again by the precise pure-Python reader, which produces the message.
+CSV is parsed by pyarrow's multithreaded C++ reader from a memory map; on a
+400 000-row log `read_log` takes 20x-34x less wall time and 17x-20x less CPU
+time than the pure-Python reader, within 5 ms of CPU of pyarrow's parse
+alone (``benchmarks/bench_ident.py``, ``docs/identification.md``). If it
+refuses the file, or the columns fail validation, the file is read again by
+the precise pure-Python reader, which produces the message.
 
 Every problem with a file raises `LogError` with a one-line message that names
 the file, and where relevant the column and the data row (1-based, header not
