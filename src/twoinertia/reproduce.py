@@ -20,10 +20,12 @@ analyses are the figure modules' (`twoinertia.scenarios`), the figures
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import os
 import platform
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -111,6 +113,35 @@ def reproduce(
     dict
         The content of metrics.json.
     """
+    with _collector_paused():
+        return _reproduce(out_dir, only, params, progress, started)
+
+
+@contextlib.contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector off for the run, back on (if it was) after.
+
+    Its full passes walk every object of the imported numba, scipy,
+    python-control and matplotlib: measured 0.6-0.8 s of a 5 s warm run. What a
+    run leaves in reference cycles (its figures, a few MB) is collected later.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def _reproduce(
+    out_dir: str | os.PathLike[str],
+    only: Iterable[str] | None,
+    params: PlantParams | None,
+    progress: Progress | None,
+    started: Callable[[str], None] | None,
+) -> dict[str, Any]:
+    """`reproduce`'s run (its arguments, its result)."""
     from twoinertia import __version__
     from twoinertia.bench import BenchConfig
     from twoinertia.plots import figures_for, save_png
