@@ -26,6 +26,7 @@ What is computed (`loop_report`):
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -120,6 +121,7 @@ def controller_ss(design: ControllerDesign) -> control.StateSpace:
     return control.ss(A, B, C, D, design.dt, inputs=list(_INPUTS), outputs=["T_M"])
 
 
+@functools.lru_cache(maxsize=64)
 def _measured_plant(
     params: PlantParams, dt: float, delay: bool, sensors: SensorConfig | None
 ) -> tuple[np.ndarray, ...]:
@@ -127,9 +129,19 @@ def _measured_plant(
 
     States ``[theta_M, theta_L, omega_M, omega_L]`` (`twoinertia.model`; + the
     held torque with ``delay``, + the velocity estimators' states). Returns
-    ``(A, B, C, ts_row, dtheta_row)``: the rows give ``T_s`` and the torsion
-    angle from the states.
+    ``(A, B, C, ts_row, dtheta_row)``, read-only (cached: a design search
+    analyses hundreds of controllers on the same plant): the rows give ``T_s``
+    and the torsion angle from the states.
     """
+    out = _measured_plant_matrices(params, dt, delay, sensors)
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
+def _measured_plant_matrices(
+    params: PlantParams, dt: float, delay: bool, sensors: SensorConfig | None
+) -> tuple[np.ndarray, ...]:
     Ad, Bd = model.zoh_matrices(params, dt)
     Ap, Bp = Ad, Bd[:, :1]
     if delay:  # the command computed at t_k is applied from t_{k+1}
