@@ -120,3 +120,26 @@ def test_summary_page_is_self_contained(tmp_path: Path) -> None:
     assert 'src="http' not in text and "href=" not in text and "<script" not in text
     nums = json.loads((tmp_path / "_summary.json").read_text(encoding="utf-8"))
     assert nums["runs"] == 35 and nums["ksig_rule"]["per_eps"][0]["K_sig_rule"] is None
+
+
+@pytest.mark.parametrize("thinned", [False, True])
+def test_maps_draw_the_rule_and_eps_in_mrad(thinned: bool, monkeypatch) -> None:
+    """Grid heatmap and the scatter of a grid thinned by --max-runs: the Section VI rule
+    (`tune_K_sig` at a = 4000) is drawn on both, eps is labelled in mrad."""
+    from twoinertia.sweep import maps
+
+    spec, df = _ksig_results()
+    figures = []
+    monkeypatch.setattr(maps, "_png", lambda fig: figures.append(fig) or "")
+    draw = maps._scatter_figures if thinned else maps._grid_figures
+    draw(spec, df.iloc[::2] if thinned else df, "eps", "K_sig")
+    assert figures
+    ax = figures[0].axes[0]
+    rule = [ln for ln in ax.get_lines() if ln.get_label() == "Section VI rule"]
+    assert len(rule) == 1
+    e, k = rule[0].get_data()
+    np.testing.assert_allclose(k, [tune_K_sig(v, 4000.0) for v in e], rtol=1e-12)
+    least = [ln for ln in ax.get_lines() if ln.get_label() == "least RMS error"]
+    assert len(least) == (0 if thinned else 1)  # a thinned grid has no minimum per eps
+    assert ax.get_xlabel() == "eps [mrad]" and ax.get_ylabel() == "K_sig [rad]"
+    assert ax.xaxis.get_major_formatter()(6e-3, 0) == "6"

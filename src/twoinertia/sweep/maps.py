@@ -239,18 +239,24 @@ def _grid_figures(spec: SweepSpec, df: Any, x: str, y: str) -> list[tuple[str, s
             cs = a.contour(xs, ys, Z, levels=6, colors="w", linewidths=0.6)
             a.clabel(cs, fontsize=7, fmt="%.3g")
         _overlay(spec, a, data, x, y, xs, ys, m)
-        for name, setter in ((x, a.set_xscale), (y, a.set_yscale)):
-            if axes[name].scale == "log":
-                setter("log")
-        _ticks(a, axes, x, y)
-        a.set_xlabel(_label(x))
-        a.set_ylabel(_label(y))
+        _style_axes(a, axes, x, y)
         a.set_title(f"{spec.name}: {m}", fontsize=9)
         out.append((m, _png(fig)))
     return out
 
 
-def _overlay(spec: SweepSpec, ax: Any, data: Any, x: str, y: str, xs: Any, ys: Any, m: str) -> None:
+def _overlay(
+    spec: SweepSpec,
+    ax: Any,
+    data: Any,
+    x: str,
+    y: str,
+    xs: Any,
+    ys: Any,
+    m: str,
+    least: bool = True,
+) -> None:
+    """Draw the spec's ``[map] overlay`` (``least``: the K_sig of least error per eps too)."""
     overlay = spec.map.get("overlay", "none")
     if overlay == "ksig_rule":
         from twoinertia.compensation import tune_K_sig
@@ -262,7 +268,7 @@ def _overlay(spec: SweepSpec, ax: Any, data: Any, x: str, y: str, xs: Any, ys: A
         keep = (rule >= ys[0]) & (rule <= ys[-1])
         ax.plot(e[keep], rule[keep], "r-", lw=1.5, label="Section VI rule")
         ok = data[data["rms_error_Nm"].notna()]
-        if len(ok):
+        if least and len(ok):
             best = ok.loc[ok.groupby(x)["rms_error_Nm"].idxmin()]
             ax.plot(best[x], best[y], "wo", ms=3.5, mec="k", mew=0.5, label="least RMS error")
         ax.legend(loc="upper left", fontsize=7)
@@ -303,13 +309,10 @@ def _scatter_figures(spec: SweepSpec, df: Any, x: str, y: str) -> list[tuple[str
             ax[0, 0].scatter(bad[x], bad[y], marker="x", c="r", s=14, label="not ok")
             ax[0, 0].legend(fontsize=7)
         fig.colorbar(sc, ax=ax[0, 0], label=m)
-        axes = {a.name: a for a in spec.axes}
-        for name, setter in ((x, ax[0, 0].set_xscale), (y, ax[0, 0].set_yscale)):
-            if axes[name].scale == "log":
-                setter("log")
-        _ticks(ax[0, 0], axes, x, y)
-        ax[0, 0].set_xlabel(_label(x))
-        ax[0, 0].set_ylabel(_label(y))
+        if spec.map.get("overlay") == "ksig_rule":  # the rule is a line: drawn here too
+            xs, ys = np.sort(df[x].unique()), np.sort(df[y].unique())
+            _overlay(spec, ax[0, 0], ok, x, y, xs, ys, m, least=False)
+        _style_axes(ax[0, 0], {a.name: a for a in spec.axes}, x, y)
         values = ok[m].to_numpy(dtype=float)
         values = values[np.isfinite(values)]
         ax[0, 1].hist(values, bins=40, color="tab:blue")
@@ -320,24 +323,38 @@ def _scatter_figures(spec: SweepSpec, df: Any, x: str, y: str) -> list[tuple[str
     return out
 
 
-def _ticks(ax: Any, axes: dict[str, Any], x: str, y: str) -> None:
-    """Log axes at 1-2-5 with plain labels; scientific labels on linear axes (SI values)."""
-    from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+def _extent(axis: Any) -> float:
+    """Largest magnitude an axis of numbers spans (its values, or its range)."""
+    ends = axis.values if axis.values is not None else (axis.low, axis.high)
+    return max(abs(float(v)) for v in ends)
+
+
+def _style_axes(ax: Any, axes: dict[str, Any], x: str, y: str) -> None:
+    """Scales, ticks and labels of a map's axes.
+
+    Log axes at 1-2-5 with plain labels; small angles (a linear axis in rad
+    below 0.1 rad, e.g. eps) in mrad; other linear axes in SI values with
+    scientific labels.
+    """
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, ScalarFormatter
+
+    from twoinertia.sweep.scenarios import KNOBS
 
     for name, which, axis in ((x, "x", ax.xaxis), (y, "y", ax.yaxis)):
-        if axes[name].scale == "log":
+        unit = KNOBS[name].unit
+        spec_axis = axes[name]
+        if spec_axis.scale == "log":
+            (ax.set_xscale if which == "x" else ax.set_yscale)("log")
             axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
             axis.set_major_formatter(ScalarFormatter())
             axis.set_minor_formatter(NullFormatter())
+        elif unit == "rad" and _extent(spec_axis) < 0.1:
+            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{1e3 * v:g}"))
+            unit = "mrad"
         else:
             ax.ticklabel_format(axis=which, style="sci", scilimits=(-2, 3))
-
-
-def _label(name: str) -> str:
-    from twoinertia.sweep.scenarios import KNOBS
-
-    unit = KNOBS[name].unit
-    return f"{name} [{unit}]" if unit and not name.endswith(("_Hz", "_Nm", "_s")) else name
+        shown = unit and not name.endswith(("_Hz", "_Nm", "_s"))
+        axis.set_label_text(f"{name} [{unit}]" if shown else name)
 
 
 # --------------------------------------------------------------------------- page
