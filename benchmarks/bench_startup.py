@@ -12,7 +12,8 @@ Measured in one run, each against a baseline timed in the same run:
 * ``twoinertia reproduce --out TMPDIR``: one warm-up run (the numba cache and
   the file cache hot), then the median of ``--reproduce-runs`` runs, as a ratio
   to the pure-Python RK4 baseline of BENCH-A (`bench_a.run_python_rk4`, median
-  of ``--runs`` calls in this process; target <= 60x), with where the time goes
+  of ``--runs`` calls in this process before each ``reproduce`` run, interleaved
+  with them; target <= 60x), with where the time goes
   (the cases, the figures, the rest: interpreter start, imports, writing) read
   from the command's progress lines; the same ratio of CPU times (user +
   system) is given too, as it depends less on the load of a shared machine;
@@ -88,26 +89,28 @@ def heavy_imports() -> dict[str, bool]:
     return {name: name in names for name in HEAVY}
 
 
-def median_call_time(fn: Callable[[], object], runs: int) -> tuple[float, float]:
-    """Median wall and CPU time [s] of ``runs`` calls of ``fn`` here (after one warm-up)."""
-    fn()
-    wall, cpu = [], []
-    for _ in range(runs):
-        c0, t0 = time.process_time(), time.perf_counter()
-        fn()
-        wall.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-    return statistics.median(wall), statistics.median(cpu)
+def reproduce_times(runs: int, baseline: Callable[[], object], per_round: int) -> dict[str, float]:
+    """Warm ``twoinertia reproduce`` and the baseline interleaved: medians [s].
 
-
-def reproduce_times(runs: int) -> dict[str, float]:
-    """Warm ``twoinertia reproduce``: medians [s] of the wall and CPU time, cases, figures."""
+    Each round times ``per_round`` calls of ``baseline`` here, then one
+    ``reproduce``, so both see the same machine load (timed apart, the
+    baseline came out 10-60 % slower than in `bench_a`'s interleaved rounds
+    and flattered the ratio). Returns the wall and CPU time of ``reproduce``,
+    its cases and figures, and ``baseline_s``, ``baseline_cpu_s``.
+    """
     out = tempfile.mkdtemp(prefix="bench_startup_")
     try:
         cmd = [*_cli(), "reproduce", "--out", out]
         _wall(cmd)  # warm-up: numba cache, file cache
+        baseline()
         totals, cpus, cases, figures = [], [], [], []
+        base_wall, base_cpu = [], []
         for _ in range(runs):
+            for _ in range(per_round):
+                c0, t0 = time.process_time(), time.perf_counter()
+                baseline()
+                base_wall.append(time.perf_counter() - t0)
+                base_cpu.append(time.process_time() - c0)
             elapsed, cpu, proc = _timed(cmd)
             steps = _PROGRESS.findall(proc.stderr)
             totals.append(elapsed)
@@ -124,6 +127,8 @@ def reproduce_times(runs: int) -> dict[str, float]:
         "cases_s": c,
         "figures_s": f,
         "rest_s": total - c - f,
+        "baseline_s": statistics.median(base_wall),
+        "baseline_cpu_s": statistics.median(base_cpu),
     }
 
 
@@ -155,9 +160,10 @@ def run(runs: int, reproduce_runs: int, log: Callable[[str], None]) -> dict[str,
     res["help_ratio"] = res["help_s"] / res["import_numpy_s"]
     res["heavy_imports"] = heavy_imports()
     log(f"importtime: {res['heavy_imports']}")
-    res["rk4_baseline_s"], res["rk4_baseline_cpu_s"] = median_call_time(run_python_rk4, runs)
+    res["reproduce"] = reproduce_times(reproduce_runs, run_python_rk4, runs)
+    res["rk4_baseline_s"] = res["reproduce"].pop("baseline_s")
+    res["rk4_baseline_cpu_s"] = res["reproduce"].pop("baseline_cpu_s")
     log(f"BENCH-A python RK4: {res['rk4_baseline_s']:.4f} s")
-    res["reproduce"] = reproduce_times(reproduce_runs)
     log(f"reproduce: {res['reproduce']}")
     res["reproduce_ratio"] = res["reproduce"]["total_s"] / res["rk4_baseline_s"]
     res["reproduce_cpu_ratio"] = res["reproduce"]["cpu_s"] / res["rk4_baseline_cpu_s"]
