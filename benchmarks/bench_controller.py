@@ -35,14 +35,15 @@ from twoinertia.engine import LoadServo, simulate, simulate_plant
 from twoinertia.realtime import RealTimeController
 
 
-def _median_time(fn, runs: int) -> float:
+def _call_times(fn, runs: int) -> list[float]:
+    """Wall times [s] of ``runs`` calls of ``fn`` after one warm-up call."""
     fn()
     times = []
     for _ in range(runs):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return times
 
 
 @numba.njit(_nrt=False)
@@ -63,34 +64,26 @@ def _supervised_loop(coef, state, y, ref):
     return acc
 
 
-def _best_time(fn, runs: int) -> float:
-    fn()
-    times = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
-
 def run(runs: int = 20) -> dict[str, dict[str, float]]:
     params = PlantParams()
     design = design_controller(params).replace(compensation="inverse_dead_zone")
     t = np.arange(4000) * design.dt
     ref = np.sin(2 * np.pi * 2.0 * t)
     servo = LoadServo()
-    compiled = _median_time(lambda: simulate(params, design, ref, 2.0, servo=servo), runs)
+    compiled = statistics.median(
+        _call_times(lambda: simulate(params, design, ref, 2.0, servo=servo), runs)
+    )
     tr = simulate(params, design, ref, 2.0, servo=servo)
     y = np.vstack([tr.theta_M, tr.theta_L, tr.omega_M, tr.omega_L])
     coef, state = np.asarray(design.coef), design.initial_state()
-    bare = _best_time(lambda: _bare_loop(coef, state, y, ref), 10 * runs) / y.shape[1]
-    sup = _best_time(lambda: _supervised_loop(coef, state, y, ref), 10 * runs) / y.shape[1]
+    bare = min(_call_times(lambda: _bare_loop(coef, state, y, ref), 10 * runs)) / y.shape[1]
+    sup = min(_call_times(lambda: _supervised_loop(coef, state, y, ref), 10 * runs)) / y.shape[1]
 
     def python_loop() -> None:
         rt = RealTimeController(design)
         simulate_plant(params, lambda k, tk, y: rt.step(y.theta_M, y.theta_L, ref[k]), 2.0)
 
-    py = _median_time(python_loop, max(3, runs // 5))
+    py = statistics.median(_call_times(python_loop, max(3, runs // 5)))
     rt = RealTimeController(design)
     rt.step(0.0, 0.0, 0.0)
     n = 20000

@@ -60,21 +60,25 @@ N = 4000
 CONTROLLER_TARGET = 20.0  # issue 12: the C controller step at least 20x the Python step API
 BENCH_A = PlantParams(J_M=1.05e-3, J_L=1.05e-3, D_M=1.0e-2, D_L=1.0e-2, K=99.0, eps=6.0e-3)
 
-DRIVER = r"""
-#define _POSIX_C_SOURCE 199309L
+# The C drivers' common start: the clock and the header of what they time.
+_PRELUDE = """#define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
 
-#include "twoinertia_plant.h"
+#include "{header}"
 
 static double now_s(void)
-{
+{{
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+}}
+"""
 
+DRIVER = (
+    _PRELUDE.format(header="twoinertia_plant.h")
+    + r"""
 /* usage: driver T_M.bin n runs -> one line per run: seconds per step; then
  * "events E" and "state theta_M theta_L omega_M omega_L" after the last run. */
 int main(int argc, char **argv)
@@ -117,23 +121,12 @@ int main(int argc, char **argv)
     return 0;
 }
 """
+)
 
 
-CONTROLLER_DRIVER = r"""
-#define _POSIX_C_SOURCE 199309L
-#include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
-
-#include "twoinertia_controller.h"
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
+CONTROLLER_DRIVER = (
+    _PRELUDE.format(header="twoinertia_controller.h")
+    + r"""
 /* usage: driver inputs.bin n runs out.bin; inputs.bin holds n rows of
  * [theta_M, theta_L, T_ref, T_Lm]. One line per run: seconds per step; the
  * commands of the last run are written to out.bin. */
@@ -179,6 +172,7 @@ int main(int argc, char **argv)
     return 0;
 }
 """
+)
 
 
 def _bench_a_torques() -> np.ndarray:
