@@ -20,11 +20,15 @@ import math
 import os
 from collections.abc import Callable
 
-import numpy as np
-from hypothesis import settings
+from twoinertia._blas import limit_blas_threads
 
-from twoinertia.engine import Measurement
-from twoinertia.params import PlantParams
+limit_blas_threads()  # before numpy loads (also in the xdist workers): twoinertia._blas
+
+import numpy as np  # noqa: E402
+from hypothesis import settings  # noqa: E402
+
+from twoinertia.engine import Measurement  # noqa: E402
+from twoinertia.params import PlantParams  # noqa: E402
 
 settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
 settings.register_profile("dev", deadline=None)

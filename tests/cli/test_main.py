@@ -87,6 +87,7 @@ print(" ".join(sorted(m for m in sys.modules if m.split(".")[0] in sys.argv[1:]
 """
 HEAVY = ("numpy", "scipy", "control", "matplotlib", "numba")
 LIGHT = {"twoinertia.errors", "twoinertia.params", "twoinertia.limits", "twoinertia._files",
+         "twoinertia._blas",
          "twoinertia.units"}  # fmt: skip
 
 

@@ -34,9 +34,13 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
-from twoinertia import limits
-from twoinertia.cli import analyze, cases, design, export, ident, sweep
-from twoinertia.errors import TwoInertiaError
+from twoinertia._blas import limit_blas_threads
+
+limit_blas_threads()  # before numpy loads: see twoinertia._blas
+
+from twoinertia import limits  # noqa: E402
+from twoinertia.cli import analyze, cases, design, export, ident, sweep  # noqa: E402
+from twoinertia.errors import TwoInertiaError  # noqa: E402
 
 __all__ = ["build_parser", "main"]
 
