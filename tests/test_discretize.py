@@ -8,7 +8,7 @@ import control
 import numpy as np
 import pytest
 
-from twoinertia.discretize import to_control, tustin
+from twoinertia.discretize import response, state_space, to_control, tustin
 from twoinertia.params import ParameterError
 
 DT = 5.0e-4  # 2 kHz, paper Section V
@@ -107,3 +107,36 @@ def test_to_control_rejects_bad_input():
         to_control([1.0, 2.0], DT)
     with pytest.raises(ParameterError, match="dt"):
         to_control(np.zeros(5), 0.0)
+
+
+FREQS_HZ = np.array([0.1, 7.0, 55.0, 300.0, 999.0])  # below the 1 kHz Nyquist frequency
+
+
+@pytest.mark.parametrize(("num", "den"), CASES)
+def test_response_equals_python_control(num, den):
+    # Reference: python-control's evaluation of the same transfer function at z.
+    coef = tustin(num, den, DT)
+    z = np.exp(2j * np.pi * FREQS_HZ * DT)
+    expected = np.asarray(to_control(coef, DT)(z)).ravel()
+    # near a zero of H the two evaluations cancel differently: compare to max |H|
+    scale = np.max(np.abs(expected))
+    np.testing.assert_allclose(response(coef, z), expected, rtol=RTOL, atol=RTOL * scale)
+
+
+@pytest.mark.parametrize(("num", "den"), CASES)
+def test_state_space_realizes_the_section(num, den):
+    # Reference: C (zI - A)^-1 B + D against python-control's transfer function;
+    # the order is the section's own (no state for the zero padding).
+    coef = tustin(num, den, DT)
+    A, B, C, D = state_space(coef)
+    z = np.exp(2j * np.pi * FREQS_HZ * DT)
+    n = A.shape[0]
+    got = np.array([(C @ np.linalg.solve(zk * np.eye(n) - A, B) + D)[0, 0] for zk in z])
+    expected = np.asarray(to_control(coef, DT)(z)).ravel()
+    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-10 * np.max(np.abs(expected)))
+    assert n == len(to_control(coef, DT).den[0][0]) - 1
+
+
+def test_state_space_rejects_bad_input():
+    with pytest.raises(ParameterError, match="coef"):
+        state_space([1.0, np.nan, 0.0, 0.0, 0.0])

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twoinertia import model
+from twoinertia import discretize, model
 from twoinertia._jit import kernel
 from twoinertia.controller import COEF, N_DYN, STATE, STATE_SIZE, ControllerDesign, controller_step
 from twoinertia.errors import ParameterError
@@ -154,14 +154,8 @@ def _measured_plant_matrices(
     dth_row = model.output_matrix(params, ("dtheta",))[0] @ sel
     if sensors is None or sensors.velocity == "ideal":
         return Ap, Bp, sel[2:4], ts_row, dth_row
-    import control
-
     # Velocity estimated from the angles, one estimator per side.
-    v = control.ss(sensors.estimator.to_control(dt))
-    Av = np.kron(np.eye(2), v.A)
-    Bv = np.kron(np.eye(2), v.B)
-    Cv = np.kron(np.eye(2), v.C)
-    Dv = np.kron(np.eye(2), v.D)
+    Av, Bv, Cv, Dv = (np.kron(np.eye(2), m) for m in sensors.estimator.state_space(dt))
     C_ang = sel[0:2]
     nv = Av.shape[0]
     A_m = np.block([[Ap, np.zeros((npl, nv))], [Bv @ C_ang, Av]])
@@ -404,8 +398,7 @@ class LinearLoop:
         d_e = np.array([[A[i_e, i_I]]])
         z = np.exp(2j * np.pi * np.asarray(f_Hz, dtype=float) * self.dt)
         H = _freq_response(A_r, b_v, c_e, d_e, z)
-        pi = self.design.blocks["PI"].to_control()
-        return -np.asarray(pi(z)).ravel() * H
+        return -discretize.response(self.design.blocks["PI"].section(), z).ravel() * H
 
 
 def linear_loop(
@@ -860,15 +853,12 @@ def _dead_zone_loop(loop: LinearLoop) -> tuple[np.ndarray, ...]:
     sel[:, :4] = np.eye(4)
     Cm = sel[2:4]
     if loop.sensors is not None and loop.sensors.velocity != "ideal":
-        import control
-
-        v = control.ss(loop.sensors.estimator.to_control(dt))
-        Av = np.kron(np.eye(2), v.A)
+        Av, Bv, Cv, Dv = (np.kron(np.eye(2), m) for m in loop.sensors.estimator.state_space(dt))
         nv = Av.shape[0]
-        Ap = np.block([[Ap, np.zeros((npl, nv))], [np.kron(np.eye(2), v.B) @ sel[0:2], Av]])
+        Ap = np.block([[Ap, np.zeros((npl, nv))], [Bv @ sel[0:2], Av]])
         Bu = np.vstack([Bu, np.zeros((nv, 1))])
         Bw = np.vstack([Bw, np.zeros((nv, 1))])
-        Cm = np.hstack([np.kron(np.eye(2), v.D) @ sel[0:2], np.kron(np.eye(2), v.C)])
+        Cm = np.hstack([Dv @ sel[0:2], Cv])
         sel = np.hstack([sel, np.zeros((4, nv))])
     Ac, Bcc, Cc, Dc = loop.controller
     A = np.block([[Ap + Bu @ Dc[:, :2] @ Cm, Bu @ Cc], [Bcc[:, :2] @ Cm, Ac]])

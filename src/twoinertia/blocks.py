@@ -691,9 +691,13 @@ class PI(_ClampedBlock):
         object.__setattr__(self, "u_max", hi)
         object.__setattr__(self, "coef", _frozen(_pi_coef(self.K_p, self.K_i, self.dt, lo, hi)))
 
+    def section(self) -> np.ndarray:
+        """``[b0, b1, b2, a1, a2]`` of the Tustin ``K_p + K_i/s`` (limits ignored)."""
+        return tustin([self.K_p, self.K_i], [1.0, 0.0], self.dt)
+
     def to_control(self) -> control.TransferFunction:
         """Tustin discretization of the linear part ``K_p + K_i/s`` (limits ignored)."""
-        return to_control(tustin([self.K_p, self.K_i], [1.0, 0.0], self.dt), self.dt)
+        return to_control(self.section(), self.dt)
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,16 @@ from twoinertia.params import check_positive
 if TYPE_CHECKING:  # pragma: no cover
     import control
 
-__all__ = ["MAX_ORDER", "N_COEF", "filtered_model", "series", "to_control", "tustin"]
+__all__ = [
+    "MAX_ORDER",
+    "N_COEF",
+    "filtered_model",
+    "response",
+    "series",
+    "state_space",
+    "to_control",
+    "tustin",
+]
 
 MAX_ORDER = 2
 """Highest continuous transfer-function order the coefficient layout holds."""
@@ -152,6 +161,17 @@ def _discrete_order(coef: np.ndarray) -> int:
     return 0
 
 
+def _num_den(coef: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(num, den)`` of ``coef`` in positive powers of z, the padding's zero terms removed."""
+    c = np.asarray(coef, dtype=np.float64)
+    if c.shape != (N_COEF,) or not np.all(np.isfinite(c)):
+        raise ParameterError(
+            f"coef must be {N_COEF} finite floats [b0, b1, b2, a1, a2], got {coef!r}"
+        )
+    n = _discrete_order(c)
+    return c[: n + 1], np.concatenate(([1.0], c[3 : 3 + n]))
+
+
 def to_control(coef: Sequence[float] | np.ndarray, dt: float | bool) -> control.TransferFunction:
     """Return the python-control discrete transfer function of ``coef``.
 
@@ -171,17 +191,58 @@ def to_control(coef: Sequence[float] | np.ndarray, dt: float | bool) -> control.
     """
     import control
 
-    c = np.asarray(coef, dtype=np.float64)
-    if c.shape != (N_COEF,) or not np.all(np.isfinite(c)):
-        raise ParameterError(
-            f"coef must be {N_COEF} finite floats [b0, b1, b2, a1, a2], got {coef!r}"
-        )
+    num, den = _num_den(coef)
     if dt is not True:
         dt = check_positive("dt", dt, "s")
-    n = _discrete_order(c)
-    num = c[: n + 1]
-    den = np.concatenate(([1.0], c[3 : 3 + n]))
     return control.tf(num, den, dt)
+
+
+def state_space(
+    coef: Sequence[float] | np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A minimal discrete state-space realization ``(A, B, C, D)`` of ``coef``.
+
+    The same ``H(z)`` as `to_control` (zero terms of the padding removed, so the
+    order is the section's own), realized by `scipy.signal.tf2ss` (controllable
+    canonical form); for the loop analyses, which need matrices, not a
+    python-control object.
+
+    Parameters
+    ----------
+    coef : sequence of float
+        ``[b0, b1, b2, a1, a2]`` (see the module docstring).
+
+    Returns
+    -------
+    (A, B, C, D) : tuple of numpy.ndarray
+        Shapes ``(n, n), (n, 1), (1, n), (1, 1)`` for a section of order ``n``.
+    """
+    from scipy.signal import tf2ss
+
+    num, den = _num_den(coef)
+    if den.size == 1:  # a gain (tf2ss would give it a dead state)
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[0]]])
+    return tf2ss(num, den)
+
+
+def response(coef: Sequence[float] | np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``H(z)`` of the section ``coef`` at the complex points ``z``.
+
+    Parameters
+    ----------
+    coef : sequence of float
+        ``[b0, b1, b2, a1, a2]`` (see the module docstring).
+    z : ndarray of complex
+        Points of the z-plane, nonzero (``exp(j 2 pi f dt)`` for a frequency response).
+
+    Returns
+    -------
+    ndarray of complex
+        ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)``, the shape of ``z``.
+    """
+    b0, b1, b2, a1, a2 = np.asarray(coef, dtype=np.float64)
+    zi = 1.0 / np.asarray(z, dtype=np.complex128)
+    return (b0 + zi * (b1 + zi * b2)) / (1.0 + zi * (a1 + zi * a2))
 
 
 def series(first: Sequence[float] | np.ndarray, second: Sequence[float] | np.ndarray) -> np.ndarray:

@@ -32,7 +32,7 @@ import numpy as np
 
 from twoinertia._jit import kernel, kernel_inline
 from twoinertia.blocks import PseudoDifferential, tf2_step
-from twoinertia.discretize import to_control
+from twoinertia.discretize import state_space, to_control
 from twoinertia.errors import ParameterError
 from twoinertia.params import check_positive
 
@@ -186,9 +186,28 @@ class VelocityEstimator:
         -------
         control.TransferFunction
         """
+        return to_control(self._filter(dt), dt)
+
+    def state_space(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The estimator ``theta -> omega_hat`` as matrices ``(A, B, C, D)`` (not 'ideal').
+
+        The realization of `twoinertia.discretize.state_space`, for the loop analyses.
+
+        Parameters
+        ----------
+        dt : float
+            Sampling period [s].
+
+        Returns
+        -------
+        (A, B, C, D) : tuple of numpy.ndarray
+        """
+        return state_space(self._filter(dt))
+
+    def _filter(self, dt: float) -> np.ndarray:
         if self.method == "ideal":
             raise ParameterError("the ideal velocity 'estimator' has no transfer function")
-        return to_control(self.angle_coefficients(dt), dt)
+        return self.angle_coefficients(dt)
 
 
 @dataclass(frozen=True)
