@@ -47,7 +47,8 @@ HEAVY = ("matplotlib.pyplot", "control", "scipy.signal")
 IMPORT_RATIO_MAX = 3.0
 REPRODUCE_RATIO_MAX = 60.0
 DUPLICATES_MAX = 5
-_PROGRESS = re.compile(r"\] (case|figure) \S+ \(([\d.]+) s\)")
+_PROGRESS = re.compile(r"\] (case|figure) \S+ \(([\d.]+) s[;)]")
+_FIGURE_PHASE = re.compile(r"; \d+ figures in ([\d.]+) s, \d+ process")
 
 
 def _cli() -> list[str]:
@@ -116,7 +117,8 @@ def reproduce_times(runs: int, baseline: Callable[[], object], per_round: int) -
             totals.append(elapsed)
             cpus.append(cpu)
             cases.append(sum(float(s) for kind, s in steps if kind == "case"))
-            figures.append(sum(float(s) for kind, s in steps if kind == "figure"))
+            phase = _FIGURE_PHASE.search(proc.stderr)  # wall time, figures drawn in parallel
+            figures.append(float(phase.group(1)) if phase else 0.0)
     finally:
         shutil.rmtree(out, ignore_errors=True)
     total = statistics.median(totals)

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import multiprocessing
+import os
 from pathlib import Path
 
 import pytest
 
+import twoinertia.reproduce as rp
 from twoinertia.params import ParameterError
 from twoinertia.plots import FIGURES
 from twoinertia.reproduce import reproduce
@@ -117,3 +120,66 @@ def test_report_page_renders_every_figure_in_headless_chromium(run, tmp_path: Pa
     dom = dump_dom_with_image_check(browser, page, tmp_path)
     assert re.search(rf'data-images-ok="{n_img}/{n_img}"', dom), "a figure did not render"
     assert "Where the paper does not add up" in dom
+
+
+# Figures drawn in forked workers (reproduce(workers=...)). Reference: the same
+# selection drawn in this process, workers=1; the files must be byte for byte equal.
+_THREE_FIGURES = ["fig06_backlash", "fig11_step_bench", "fig16_models"]
+_needs_fork = pytest.mark.skipif(
+    rp._worker_count(2, 2) != 2, reason="needs the fork start method and a single thread"
+)
+
+
+@_needs_fork
+def test_figures_drawn_in_workers_equal_those_drawn_here(tmp_path: Path) -> None:
+    here = reproduce(tmp_path / "one", only=_THREE_FIGURES, workers=1)
+    there = reproduce(tmp_path / "three", only=_THREE_FIGURES, workers=3)
+    pngs = sorted(p.name for p in (tmp_path / "one").glob("*.png"))
+    assert pngs == ["fig06.png", "fig11.png", "fig16.png"]
+    for name in pngs:
+        assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "three" / name).read_bytes()
+    assert here["cases"] == there["cases"]
+    assert multiprocessing.active_children() == []
+
+
+@_needs_fork
+def test_a_figure_failing_in_a_worker_is_raised_here(tmp_path: Path, monkeypatch) -> None:
+    # The worker fails only after this process has taken its figure (an event,
+    # not a delay), so the failure is the worker's, deterministically.
+    parent, taken = os.getpid(), multiprocessing.get_context("fork").Event()
+    draw = rp._draw_one
+
+    def draw_or_fail(figure, results, out):
+        if os.getpid() == parent:
+            assert taken.wait(timeout=120)
+            return draw(figure, results, out)
+        taken.set()
+        raise ValueError("broken plot in the worker")
+
+    monkeypatch.setattr(rp, "_draw_one", draw_or_fail)
+    with pytest.raises(RuntimeError, match="(?s)worker process failed.*broken plot in the worker"):
+        reproduce(tmp_path, only=_THREE_FIGURES[:2], workers=2)
+    assert multiprocessing.active_children() == []
+
+
+def test_workers_must_be_a_positive_integer(tmp_path: Path) -> None:
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ParameterError, match="workers"):
+            reproduce(tmp_path / "never", only=["fig16_models"], workers=bad)
+    assert not (tmp_path / "never").exists()
+
+
+@_needs_fork
+def test_a_figure_failing_here_still_collects_the_workers(tmp_path: Path, monkeypatch) -> None:
+    parent = os.getpid()
+    draw = rp._draw_one
+
+    def fail_here(figure, results, out):
+        if os.getpid() == parent:
+            raise ValueError("broken plot here")
+        return draw(figure, results, out)
+
+    monkeypatch.setattr(rp, "_draw_one", fail_here)
+    with pytest.raises(ValueError, match="broken plot here"):
+        reproduce(tmp_path, only=_THREE_FIGURES, workers=2)
+    assert multiprocessing.active_children() == []

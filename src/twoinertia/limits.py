@@ -425,6 +425,25 @@ def check_seed(name: str, seed: Any) -> int:
     return int(seed)
 
 
+def check_count(name: str, value: Any) -> int:
+    """Return ``value`` as int, or raise unless it is an integer >= 1 (a number of processes...).
+
+    Parameters
+    ----------
+    name : str
+        The setting or option, for the message.
+    value : int
+        The count (a Python or numpy integer).
+
+    Returns
+    -------
+    int
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+        raise ParameterError(f"{name} = {value!r}: must be an integer >= 1; give e.g. {name} = 1")
+    return int(value)
+
+
 def check_frequency(name: str, f_Hz: float, dt: float, *, force: bool = False) -> float:
     """Return ``f_Hz``, or raise unless ``0 < f_Hz < 1/(2 dt)`` (plausibility for the upper bound).
 

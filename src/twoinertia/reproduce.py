@@ -22,16 +22,25 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import multiprocessing
 import os
 import platform
+import sys
+import threading
 import time
-from collections.abc import Callable, Iterable, Iterator
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from datetime import datetime, timezone
+from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from twoinertia import limits
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.scenarios import CASES, CaseResult, base_design, check_claims, discrepancies
+
+if TYPE_CHECKING:
+    from twoinertia.plots.registry import PaperFigure
 
 __all__ = ["reproduce"]
 
@@ -91,6 +100,7 @@ def reproduce(
     params: PlantParams | None = None,
     progress: Progress | None = None,
     started: Callable[[str], None] | None = None,
+    workers: int | None = None,
 ) -> dict[str, Any]:
     """Run the cases, check the claims, write metrics.json, the PNGs and index.html.
 
@@ -107,14 +117,21 @@ def reproduce(
         ``progress(done, total, message)`` after each step.
     started : callable, optional
         ``started(case)`` when a case starts.
+    workers : int, optional
+        Processes drawing the figures, >= 1 (default: the CPUs this process may
+        use, at most one a figure). More than one needs the ``fork`` start
+        method (Linux) and a single-threaded caller; otherwise, and for one
+        figure, they are drawn here. The files are the same either way.
 
     Returns
     -------
     dict
         The content of metrics.json.
     """
+    if workers is not None:
+        workers = limits.check_count("workers", workers)
     with _collector_paused():
-        return _reproduce(out_dir, only, params, progress, started)
+        return _reproduce(out_dir, only, params, progress, started, workers)
 
 
 @contextlib.contextmanager
@@ -134,17 +151,105 @@ def _collector_paused() -> Iterator[None]:
             gc.enable()
 
 
+def _worker_count(workers: int | None, n_figures: int) -> int:
+    """Processes to draw ``n_figures`` with: 1 unless several can fork safely."""
+    if workers is None:
+        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    forkable = (
+        sys.platform.startswith("linux")
+        and "fork" in multiprocessing.get_all_start_methods()
+        and threading.active_count() == 1  # fork copies no other thread's locks
+    )
+    return max(1, min(workers, n_figures)) if forkable else 1
+
+
+def _draw_all(
+    figures: Sequence[PaperFigure], results: Mapping[str, CaseResult], out: Path, n_proc: int
+) -> list[tuple[Path, float]]:
+    """Draw and write every figure once: ``(path, seconds)`` in the order given.
+
+    With ``n_proc > 1``, ``n_proc - 1`` forked children share the work with this
+    process, each taking the next undrawn figure from a shared counter (the
+    results reach them through the fork, nothing is pickled but the answers).
+    A figure is written atomically by whoever draws it; a failure in a child
+    is raised here with its traceback.
+    """
+    if n_proc == 1:
+        return [_draw_one(f, results, out) for f in figures]
+    from twoinertia.plots.style import warm_up
+
+    warm_up()  # inherited by the children
+    ctx = multiprocessing.get_context("fork")
+    counter = ctx.Value("i", 0)
+
+    def share() -> dict[int, tuple[Path, float]]:
+        drawn: dict[int, tuple[Path, float]] = {}
+        while True:
+            with counter.get_lock():
+                i = counter.value
+                counter.value += 1
+            if i >= len(figures):
+                return drawn
+            drawn[i] = _draw_one(figures[i], results, out)
+
+    def child(conn: Connection) -> None:
+        try:
+            conn.send(("ok", share()))
+        except BaseException:
+            conn.send(("error", traceback.format_exc()))
+        finally:
+            conn.close()
+
+    pipes, procs = [], []
+    for _ in range(n_proc - 1):
+        recv, send = ctx.Pipe(duplex=False)
+        proc = ctx.Process(target=child, args=(send,), daemon=True)
+        proc.start()
+        send.close()
+        pipes.append(recv)
+        procs.append(proc)
+    failures: list[str] = []
+    drawn: dict[int, tuple[Path, float]] = {}
+    try:
+        drawn.update(share())
+    finally:  # the children are collected even when this process's own figure failed
+        for recv, proc in zip(pipes, procs, strict=True):
+            try:
+                status, answer = recv.recv()
+            except EOFError:
+                status, answer = "error", f"exit code {proc.exitcode} before answering"
+            proc.join()
+            if status == "ok":
+                drawn.update(answer)
+            else:
+                failures.append(answer)
+    if failures:
+        raise RuntimeError("drawing a figure in a worker process failed:\n" + failures[0])
+    return [drawn[i] for i in range(len(figures))]
+
+
+def _draw_one(
+    figure: PaperFigure, results: Mapping[str, CaseResult], out: Path
+) -> tuple[Path, float]:
+    from twoinertia.plots import save_png
+
+    t0 = time.perf_counter()
+    path = save_png(figure.draw(results), out / f"{figure.id}.png")
+    return path, time.perf_counter() - t0
+
+
 def _reproduce(
     out_dir: str | os.PathLike[str],
     only: Iterable[str] | None,
     params: PlantParams | None,
     progress: Progress | None,
     started: Callable[[str], None] | None,
+    workers: int | None,
 ) -> dict[str, Any]:
     """`reproduce`'s run (its arguments, its result)."""
     from twoinertia import __version__
     from twoinertia.bench import BenchConfig
-    from twoinertia.plots import figures_for, save_png
+    from twoinertia.plots import figures_for
     from twoinertia.report import render_html, write_metrics_json
     from twoinertia.scenarios.fig07 import NAME as LOOPS
     from twoinertia.scenarios.fig07 import loop_reports
@@ -175,12 +280,15 @@ def _reproduce(
         tick(f"case {name} ({time.perf_counter() - t0:.2f} s)")
     metrics = {n: dict(r.metrics) for n, r in results.items()}
     claims = check_claims(metrics, params)
+    t_fig = time.perf_counter()
+    n_proc = _worker_count(workers, len(selected))
+    drawn = _draw_all(selected, results, out, n_proc)
+    t_fig = time.perf_counter() - t_fig
     fig_entries = []
-    for f in selected:
-        t0 = time.perf_counter()
-        path = save_png(f.draw(results), out / f"{f.id}.png")
+    for k, (f, (path, seconds)) in enumerate(zip(selected, drawn, strict=True), start=1):
         fig_entries.append((f.caption, path, f.id))
-        tick(f"figure {path.name} ({time.perf_counter() - t0:.2f} s)")
+        phase = f"; {k} figures in {t_fig:.2f} s, {n_proc} process(es)" if k == len(drawn) else ""
+        tick(f"figure {path.name} ({seconds:.2f} s{phase})")
     meta = {
         "package": "twoinertia",
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),

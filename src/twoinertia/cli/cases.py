@@ -213,7 +213,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     Parameters
     ----------
     args : argparse.Namespace
-        ``out``, ``only``, ``params``, ``json``, ``strict``.
+        ``out``, ``only``, ``params``, ``json``, ``strict``, ``workers``.
 
     Returns
     -------
@@ -237,7 +237,9 @@ def run_reproduce(args: argparse.Namespace) -> int:
     def started(name: str) -> None:
         progress(f"        running case {name} ...")
 
-    payload = reproduce(out, only=only, params=params, progress=tick, started=started)
+    payload = reproduce(
+        out, only=only, params=params, progress=tick, started=started, workers=args.workers
+    )
     claims = payload["claims"]
     failed = [c["id"] for c in claims if not c["passed"]]
     report = out / "index.html"
@@ -337,4 +339,10 @@ def register(subparsers: Any) -> None:
     add_force(p)
     add_json(p, "print one JSON object: the claims, the cases' metrics, the report's paths")
     p.add_argument("--strict", action="store_true", help="exit with code 1 when a claim fails")
+    p.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="processes drawing the figures (default: the CPUs available; 1 draws them here)",
+    )
     p.set_defaults(func=run_reproduce)

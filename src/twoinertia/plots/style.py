@@ -53,6 +53,7 @@ __all__ = [
     "png_bytes",
     "save_png",
     "subplots",
+    "warm_up",
 ]
 
 REF: dict[str, Any] = {"color": "k", "linestyle": ":", "linewidth": 1.4}
@@ -168,6 +169,17 @@ def subplots(
             f"got {axes.size}"
         )
     return axes[0].figure.figure, axes.reshape(nrows, ncols)
+
+
+def warm_up() -> None:
+    """Import matplotlib's Agg path and load the fonts the figures use, once.
+
+    What the first figure of a process would pay; called before worker processes
+    are forked, so that they inherit it instead of each paying it again.
+    """
+    fig, axes = subplots(None, (1, 1), (1.5, 1.0))
+    axes[0, 0].set_title("warm up")
+    png_bytes(fig)
 
 
 def png_bytes(fig: Figure) -> bytes:
