@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from twoinertia._docs import fill_doc
 from twoinertia._files import atomic_open
 from twoinertia.ident.backlash import BacklashResult
 from twoinertia.ident.bench import BenchResult
@@ -20,6 +21,18 @@ from twoinertia.ident.frf import FRF
 from twoinertia.ident.logs import Log
 
 __all__ = ["plot_backlash", "plot_bench", "plot_frf"]
+
+_DOC = {
+    "path": """
+        path : str or path-like
+            PNG file.
+
+        Returns
+        -------
+        pathlib.Path
+            The written file.
+        """
+}
 
 
 def _figure(nrows: int, ncols: int, size: tuple[float, float]):
@@ -39,6 +52,7 @@ def _write(fig, path: str | os.PathLike[str]) -> Path:
     return Path(path)
 
 
+@fill_doc(_DOC)
 def plot_frf(frf: FRF, fit: FitResult, path: str | os.PathLike[str]) -> Path:
     """Bode plots of theta_M/tau_M and theta_L/tau_M, measured vs fitted, with coherence.
 
@@ -48,13 +62,7 @@ def plot_frf(frf: FRF, fit: FitResult, path: str | os.PathLike[str]) -> Path:
         Measured responses.
     fit : FitResult
         Fitted model; drawn on a dense grid over the measured frequencies.
-    path : str or path-like
-        PNG file.
-
-    Returns
-    -------
-    pathlib.Path
-        The written file.
+    {{path}}
     """
     f = frf.f
     fd = np.geomspace(f[0], f[-1], 2000)
@@ -88,6 +96,7 @@ def plot_frf(frf: FRF, fit: FitResult, path: str | os.PathLike[str]) -> Path:
     return _write(fig, path)
 
 
+@fill_doc(_DOC)
 def plot_backlash(log: Log, result: BacklashResult, path: str | os.PathLike[str]) -> Path:
     """Torsion and backlash angle with the settled contacts and the traversals (Fig. 6).
 
@@ -97,13 +106,7 @@ def plot_backlash(log: Log, result: BacklashResult, path: str | os.PathLike[str]
         The reversal record.
     result : BacklashResult
         Detected traversals (and the contact estimate's signals, if it ran).
-    path : str or path-like
-        PNG file.
-
-    Returns
-    -------
-    pathlib.Path
-        The written file.
+    {{path}}
     """
     fig, ax = _figure(2, 1, (10.0, 6.0))
     _draw_backlash(ax[0, 0], ax[1, 0], log, result)
@@ -170,6 +173,7 @@ def _draw_backlash(ax_phi, ax_T, log: Log, result: BacklashResult) -> None:
         a.grid(True, lw=0.3)
 
 
+@fill_doc(_DOC)
 def plot_bench(result: BenchResult, path: str | os.PathLike[str]) -> Path:
     """One page with both fits: the FRFs with the fitted model, the backlash angle.
 
@@ -177,13 +181,7 @@ def plot_bench(result: BenchResult, path: str | os.PathLike[str]) -> Path:
     ----------
     result : BenchResult
         From `twoinertia.ident.identify_bench`.
-    path : str or path-like
-        PNG file.
-
-    Returns
-    -------
-    pathlib.Path
-        The written file.
+    {{path}}
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
