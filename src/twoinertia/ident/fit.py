@@ -45,6 +45,7 @@ import scipy.optimize
 from numpy.typing import NDArray
 
 from twoinertia import model
+from twoinertia._docs import fill_doc
 from twoinertia.errors import LogError
 from twoinertia.ident._stats import t_quantile
 from twoinertia.ident.estimates import num
@@ -63,8 +64,19 @@ POOR_REL_STD = 0.2
 MAX_DELAY_SAMPLES = 20
 
 _NAMES = ("J_M", "J_L", "K", "D_M", "D_L")
+_DOC = {
+    "two_inertia": """
+        J_M, J_L : float
+            Inertias [kg m^2].
+        K : float
+            Torsional rigidity [N m/rad].
+        D_M, D_L : float
+            Viscous friction [N m s/rad].
+        """
+}
 
 
+@fill_doc(_DOC)
 def two_inertia_response(
     f: NDArray[np.float64],
     J_M: float,
@@ -82,12 +94,7 @@ def two_inertia_response(
     ----------
     f : ndarray
         Frequencies [Hz].
-    J_M, J_L : float
-        Inertias [kg m^2].
-    K : float
-        Torsional rigidity [N m/rad].
-    D_M, D_L : float
-        Viscous friction [N m s/rad].
+    {{two_inertia}}
     T_d : float
         Pure delay [s].
     dt : float, optional
@@ -105,18 +112,14 @@ def two_inertia_response(
     return H_M, H_L
 
 
+@fill_doc(_DOC)
 @dataclass(frozen=True, eq=False)
 class FitResult:
     """Two-inertia parameters fitted to an `FRF`.
 
     Attributes
     ----------
-    J_M, J_L : float
-        Inertias [kg m^2].
-    K : float
-        Torsional rigidity [N m/rad].
-    D_M, D_L : float
-        Viscous friction [N m s/rad].
+    {{two_inertia}}
     T_d : float or None
         Fitted pure delay [s] beyond the zero-order hold, None if not fitted.
     std : dict of str to float
