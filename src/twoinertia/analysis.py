@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from twoinertia import discretize, model
+from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel
 from twoinertia.controller import COEF, N_DYN, STATE, STATE_SIZE, ControllerDesign, controller_step
 from twoinertia.errors import ParameterError
@@ -63,6 +64,16 @@ _N_FREQ = 800
 _F_MIN_HZ = 0.01
 _F_DC_HZ = 1e-5  # "zero frequency" for the DC limit of L (z = 1 itself may be a pole)
 _STABLE_RADIUS = 1.0 - 1e-9
+_DOC = {
+    "f_Hz": """
+        f_Hz : ndarray
+            Frequencies [Hz], below the Nyquist frequency.
+
+        Returns
+        -------
+        ndarray of complex
+        """
+}
 
 
 def _controller_matrices(
@@ -352,22 +363,19 @@ class LinearLoop:
         C = -np.hstack([Dc[:, :2] @ Cp, Cc])
         return A, B, C, np.zeros((1, 1))
 
+    @fill_doc(_DOC)
     def loop_response(self, f_Hz: np.ndarray) -> np.ndarray:
         """``L(exp(j 2 pi f dt))`` at ``f_Hz`` [Hz].
 
         Parameters
         ----------
-        f_Hz : ndarray
-            Frequencies [Hz], below the Nyquist frequency.
-
-        Returns
-        -------
-        ndarray of complex
+        {{f_Hz}}
         """
         z = np.exp(2j * np.pi * np.asarray(f_Hz, dtype=float) * self.dt)
         A, B, C, D = self.loop_matrices()
         return _freq_response(A, B, C, D, z)
 
+    @fill_doc(_DOC)
     def torque_loop_response(self, f_Hz: np.ndarray) -> np.ndarray:
         """The joint-torque loop broken at the torque-PI output, ``L_t = -PI(z) H(z)``.
 
@@ -378,12 +386,7 @@ class LinearLoop:
 
         Parameters
         ----------
-        f_Hz : ndarray
-            Frequencies [Hz], below the Nyquist frequency.
-
-        Returns
-        -------
-        ndarray of complex
+        {{f_Hz}}
         """
         Ap, Bp, Cp = self.plant
         Ac, Bc, Cc, Dc = _controller_matrices(self.design, open_pi=True)
