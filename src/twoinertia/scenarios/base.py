@@ -81,6 +81,7 @@ from twoinertia.params import ParameterError, PlantParams
 if TYPE_CHECKING:  # the controller and the engine pull python-control: imported where run
     from twoinertia.controller import ControllerDesign
     from twoinertia.engine import Trace
+    from twoinertia.ident.logs import Log
 
 __all__ = [
     "Case",
@@ -550,6 +551,37 @@ def run_loop(
     servo = LoadServo() if s.get("servo", True) else None
     ideal = ideal_design(params, design)
     return simulate(plant, ideal, T_ref, s["duration_s"], servo=servo, d_L=d_L)
+
+
+def bench_experiment(
+    experiment: Callable[..., dict[str, np.ndarray]],
+    params: PlantParams,
+    s: Mapping[str, Any],
+    keys: tuple[str, ...],
+    dt: float,
+    source: str,
+    **extra: Any,
+) -> tuple[dict[str, np.ndarray], Log]:
+    """Run an identification experiment on the bench's encoders: the run and its `Log`.
+
+    ``experiment`` (`twoinertia.ident.experiments`) runs on ``params`` for
+    ``s['duration_s']`` with the seed ``s['seed']``, its angles quantized to
+    the encoders of `twoinertia.bench.BenchConfig()`; its other arguments are
+    the settings ``s[k]`` of ``keys`` and ``extra``. ``source`` names the log.
+    """
+    from twoinertia.bench import BenchConfig
+    from twoinertia.ident.logs import Log
+
+    run = experiment(
+        params,
+        duration=s["duration_s"],
+        dt=dt,
+        encoder_bits=BenchConfig().encoder_bits,
+        seed=s["seed"],
+        **{k: s[k] for k in keys},
+        **extra,
+    )
+    return run, Log.from_columns(run, source=source)
 
 
 def step_case_ref(s: Mapping[str, Any], dt: float) -> tuple[np.ndarray, np.ndarray]:

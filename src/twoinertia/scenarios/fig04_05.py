@@ -34,7 +34,7 @@ import numpy as np
 
 from twoinertia.model import resonances
 from twoinertia.params import PlantParams
-from twoinertia.scenarios.base import DataResult, data_case
+from twoinertia.scenarios.base import DataResult, bench_experiment, data_case
 from twoinertia.scenarios.claims import STANDARD_ERRORS, Claim, Metrics, StandIn, quantity
 from twoinertia.scenarios.findings import Finding, plant_name
 
@@ -54,24 +54,16 @@ def _db(x: np.ndarray) -> np.ndarray:
 def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     # The bench and the identification pull scipy.signal and python-control: imported here.
     from twoinertia.bench import BenchConfig
-    from twoinertia.ident import Log, estimate_frf, fit_two_inertia, two_inertia_response
+    from twoinertia.ident import estimate_frf, fit_two_inertia, two_inertia_response
     from twoinertia.ident.experiments import frf_experiment
     from twoinertia.ident.fit import _initial_guesses
     from twoinertia.model import frf
 
-    bench = BenchConfig()
-    run = frf_experiment(
-        params,
-        duration=s["duration_s"],
-        dt=_DT,
-        amplitude_Nm=s["amplitude_Nm"],
-        period_s=s["period_s"],
-        encoder_bits=bench.encoder_bits,
-        noise_Nm=bench.motor_torque_noise_Nm,
-        preload_Nm=s["preload_Nm"],
-        seed=s["seed"],
+    keys = ("amplitude_Nm", "period_s", "preload_Nm")
+    noise_Nm = BenchConfig().motor_torque_noise_Nm
+    _, log = bench_experiment(
+        frf_experiment, params, s, keys, _DT, "fig04_frf bench run", noise_Nm=noise_Nm
     )
-    log = Log.from_columns(run, source="fig04_frf bench run")
     est = estimate_frf(log, period=int(round(s["period_s"] / _DT)))
     fit = fit_two_inertia(est)
     f = est.f

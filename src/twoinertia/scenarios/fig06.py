@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from twoinertia.params import PlantParams
-from twoinertia.scenarios.base import DataResult, data_case
+from twoinertia.scenarios.base import DataResult, bench_experiment, data_case
 from twoinertia.scenarios.claims import Claim, Metrics, StandIn, quantity
 from twoinertia.scenarios.findings import Finding
 
@@ -79,20 +79,12 @@ def experiment_resolution() -> float:
 def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     # The bench and the identification pull scipy.signal and python-control: imported here.
     from twoinertia.bench import BenchConfig
-    from twoinertia.ident import Log, identify_backlash
+    from twoinertia.ident import identify_backlash
     from twoinertia.ident.experiments import backlash_experiment
 
     bench = BenchConfig()
-    run = backlash_experiment(
-        params,
-        duration=s["duration_s"],
-        dt=_DT,
-        speed_rad_s=s["speed_rad_s"],
-        reversal_period_s=s["reversal_period_s"],
-        encoder_bits=bench.encoder_bits,
-        seed=s["seed"],
-    )
-    log = Log.from_columns(run, source="fig06 bench run")
+    keys = ("speed_rad_s", "reversal_period_s")
+    run, log = bench_experiment(backlash_experiment, params, s, keys, _DT, "fig06 bench run")
     res = identify_backlash(log, method="angles")
     res_int = identify_backlash(log, method="integral")
     metrics = {
