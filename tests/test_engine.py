@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 
@@ -451,3 +452,23 @@ def test_plant_as_nonlinear_iosystem_equals_the_engine() -> None:
     res = control.input_output_response(loop, np.arange(n) * DT, np.vstack([w, np.zeros(n)]), X0=x0)
     T_s = np.asarray(res.outputs)[0]
     np.testing.assert_allclose(T_s, ref.T_s, rtol=0, atol=1e-10 * np.max(np.abs(ref.T_s)))
+
+
+def test_trace_from_log_sets_the_fields_the_dataclass_constructor_sets() -> None:
+    # Reference: the dataclass's own __init__ with the log's rows as its columns.
+    log = np.arange(8 * 5, dtype=float).reshape(8, 5)
+    extra = {"x": np.ones(5)}
+    fast = Trace.from_log(log, 0.5, 3, extra)
+    cols = dict(zip(("theta_M", "theta_L", "omega_M", "omega_L", "T_s", "T_M", "T_Lm", "d_L"),
+                    log, strict=True))  # fmt: skip
+    slow = Trace(t=np.arange(5) * 0.5, dt=0.5, events=3, extra=extra, **cols)
+    assert vars(fast).keys() == vars(slow).keys() == {f.name for f in dataclasses.fields(Trace)}
+    for name in vars(slow):
+        a, b = getattr(fast, name), getattr(slow, name)
+        if isinstance(a, np.ndarray):
+            np.testing.assert_array_equal(a, b)
+        else:
+            assert a == b
+    assert Trace.from_log(log, 0.5, 0).extra == {}
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.dt = 1.0  # type: ignore[misc]
