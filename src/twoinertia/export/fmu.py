@@ -9,8 +9,8 @@ FMU archive::
     sources/                          every .c and .h, to rebuild on other platforms
 
 The FMI side is the generic wrapper ``templates/fmi2_cosim.c`` over the
-vendored, unchanged FMI 2.0.5 headers (``fmi2/``, BSD-2-Clause, with their
-notice). The model side is an *adapter*: a header (``FmuModel.adapter_header``)
+vendored, unchanged FMI 2.0.5 headers (``vendor/fmi2/``, BSD-2-Clause, with
+their notice). The model side is an *adapter*: a header (``FmuModel.adapter_header``)
 defining the C type ``fmu_model`` and sources implementing the three
 functions that ``fmu_model.h`` declares (reset, outputs, step; see that
 template). Every Real variable lives in one array indexed by its value
@@ -203,8 +203,8 @@ class FmuModel:
 
 
 def fmi2_headers() -> dict[str, bytes]:
-    """The three FMI 2.0.5 headers, byte for byte as released (see ``fmi2/README.md``)."""
-    pkg = resources.files("twoinertia.export").joinpath("fmi2")
+    """The three FMI 2.0.5 headers, byte for byte as released (see ``vendor/fmi2/README.md``)."""
+    pkg = resources.files("twoinertia.export").joinpath("vendor").joinpath("fmi2")
     return {name: pkg.joinpath(name).read_bytes() for name in FMI2_HEADERS}
 
 
