@@ -1,7 +1,8 @@
 """The ``twoinertia`` command line: argument parsing and printing only, no numerics.
 
 One module per command group, imported statically (a broken module fails the
-import loudly instead of removing its commands):
+import loudly instead of removing its commands); each lists its commands as
+``COMMANDS`` (`twoinertia.cli._common.Command`: help, example, options, run):
 
 =================  =======================================================
 module             commands
@@ -63,7 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for module in (analyze, design, cases, ident, export, sweep):
-        module.register(sub)
+        for command in module.COMMANDS:
+            command.add_to(sub)
     return parser
 
 

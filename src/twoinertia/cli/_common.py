@@ -1,4 +1,4 @@
-"""What every command shares: the command parser with its example, options, output checks, JSON.
+"""What every command shares: the command table, common options, output checks, JSON.
 
 Nothing here imports numpy or the numerical modules, so building the parser
 (``twoinertia --help``) stays light.
@@ -11,6 +11,8 @@ import json
 import math
 import os
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -20,13 +22,12 @@ from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams, load_params
 
 __all__ = [
-    "add_command",
+    "Command",
     "add_force",
+    "add_int",
     "add_json",
     "add_params",
     "atomic_open",
-    "nonnegative_int",
-    "positive_int",
     "output_dir",
     "output_file",
     "plant_params",
@@ -35,44 +36,89 @@ __all__ = [
 ]
 
 
-def add_command(
-    subparsers: Any, name: str, help: str, example: str, description: str | None = None
-) -> argparse.ArgumentParser:
-    """Add the sub-command ``name``; its ``--help`` ends with the line ``example: <example>``.
+@dataclass(frozen=True)
+class Command:
+    """A command: its help, its example, its options and what it runs (or its sub-commands).
+
+    Each command module lists its commands as ``COMMANDS``; `add_to` is the one
+    place that turns them into parsers.
 
     Parameters
     ----------
-    subparsers : argparse._SubParsersAction
-        From ``add_subparsers`` of the parent parser.
     name : str
         Command name.
     help : str
         One-line summary shown in the parent's help.
     example : str
-        A complete command line (starting with ``twoinertia``) for the epilog.
+        A complete command line (starting with ``twoinertia``): the last line of the
+        command's ``--help``, ``example: <example>``.
+    run : callable, optional
+        ``run(args) -> int``, the exit code; None for a group of sub-commands.
+    options : tuple of callable
+        Each adds options to the command's parser (e.g. `add_json`), in this order.
+    commands : tuple of Command
+        The sub-commands of a group.
+    dest : str, optional
+        A group: the attribute of the parsed arguments naming the sub-command
+        (default ``<name>_command``).
+    metavar : str
+        A group: what its usage calls the sub-command.
     description : str, optional
         Longer text of the command's own help (default ``help``).
-
-    Returns
-    -------
-    argparse.ArgumentParser
-        The command's parser, with ``--debug`` (also accepted after the command).
     """
-    p: argparse.ArgumentParser = subparsers.add_parser(
-        name,
-        help=help,
-        description=description or help,
-        epilog=f"example: {example}",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    # SUPPRESS: absent here, the top-level --debug default stays in the namespace.
-    p.add_argument(
-        "--debug",
-        action="store_true",
-        default=argparse.SUPPRESS,
-        help="show the traceback of an error",
-    )
-    return p
+
+    name: str
+    help: str
+    example: str
+    run: Callable[[argparse.Namespace], int] | None = None
+    options: tuple[Callable[[argparse.ArgumentParser], None], ...] = ()
+    commands: tuple[Command, ...] = ()
+    dest: str | None = None
+    metavar: str = "WHAT"
+    description: str | None = None
+
+    def __post_init__(self) -> None:
+        if (self.run is None) == (not self.commands):
+            raise TypeError(f"command {self.name!r}: give either run or sub-commands")
+
+    def add_to(self, subparsers: Any) -> argparse.ArgumentParser:
+        """Add the command (and its sub-commands) to ``subparsers``.
+
+        Parameters
+        ----------
+        subparsers : argparse._SubParsersAction
+            From ``add_subparsers`` of the parent parser.
+
+        Returns
+        -------
+        argparse.ArgumentParser
+            The command's parser, with ``--debug`` (also accepted after the
+            command) and its options; a leaf sets ``func`` to `run`.
+        """
+        p: argparse.ArgumentParser = subparsers.add_parser(
+            self.name,
+            help=self.help,
+            description=self.description or self.help,
+            epilog=f"example: {self.example}",
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        # SUPPRESS: absent here, the top-level --debug default stays in the namespace.
+        p.add_argument(
+            "--debug",
+            action="store_true",
+            default=argparse.SUPPRESS,
+            help="show the traceback of an error",
+        )
+        for add in self.options:
+            add(p)
+        if self.run is not None:
+            p.set_defaults(func=self.run)
+        else:
+            dest = self.dest or f"{self.name}_command"
+            sub = p.add_subparsers(dest=dest, metavar=self.metavar, required=True)
+            for command in self.commands:
+                command.add_to(sub)
+        return p
 
 
 def add_json(p: argparse.ArgumentParser, what: str = "print one JSON object (SI units)") -> None:
@@ -153,26 +199,29 @@ def _int_at_least(text: str, lowest: int) -> int:
     return value
 
 
-def nonnegative_int(text: str) -> int:
-    """argparse type: an integer >= 0 (a random seed).
+def add_int(
+    p: argparse.ArgumentParser, flag: str, help: str, *, lowest: int = 1, default: int | None = None
+) -> None:
+    """Add the integer option ``flag N``; a value below ``lowest`` is a one-line usage error.
 
     Parameters
     ----------
-    text : str
-        The option's value.
+    p : argparse.ArgumentParser
+        The command's parser.
+    flag : str
+        The option, e.g. ``"--workers"``.
+    help : str
+        Help text.
+    lowest : int
+        The smallest value accepted (1 for a count, 0 for a random seed).
+    default : int, optional
+        The value without the option.
     """
-    return _int_at_least(text, 0)
 
+    def integer(text: str) -> int:
+        return _int_at_least(text, lowest)
 
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1 (a count).
-
-    Parameters
-    ----------
-    text : str
-        The option's value.
-    """
-    return _int_at_least(text, 1)
+    p.add_argument(flag, type=integer, default=default, metavar="N", help=help)
 
 
 def output_file(path: str, option: str, suffix: str) -> Path:

@@ -7,7 +7,7 @@ import math
 from typing import Any
 
 from twoinertia.cli._common import (
-    add_command,
+    Command,
     add_force,
     add_json,
     add_params,
@@ -16,7 +16,7 @@ from twoinertia.cli._common import (
 )
 from twoinertia.params import PlantParams
 
-__all__ = ["register"]
+__all__ = ["COMMANDS"]
 
 
 def run_analyze(args: argparse.Namespace) -> int:
@@ -53,21 +53,12 @@ def run_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: Any) -> None:
-    """Add ``analyze`` to the top-level sub-parsers.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        From the top-level parser.
-    """
-    p = add_command(
-        subparsers,
+COMMANDS = (
+    Command(
         "analyze",
         "resonance, antiresonance and poles of the plant (Figs. 3-5)",
         "twoinertia analyze --params bench.toml --json",
-    )
-    add_params(p)
-    add_force(p)
-    add_json(p)
-    p.set_defaults(func=run_analyze)
+        run=run_analyze,
+        options=(add_params, add_force, add_json),
+    ),
+)

@@ -14,7 +14,7 @@ from typing import Any
 
 from twoinertia import limits
 from twoinertia.cli._common import (
-    add_command,
+    Command,
     add_force,
     add_json,
     add_params,
@@ -27,7 +27,7 @@ from twoinertia.cli._common import (
 )
 from twoinertia.errors import ParameterError
 
-__all__ = ["UNIT_SUFFIXES", "csv_column", "kernels_cold", "register"]
+__all__ = ["COMMANDS", "UNIT_SUFFIXES", "csv_column", "kernels_cold"]
 
 
 def _overrides(pairs: list[str] | None) -> dict[str, str]:
@@ -283,24 +283,11 @@ def _skipped(ran: set[str]) -> dict[str, dict[str, list[str]]]:
     return {"claims": missing(CLAIMS), "figures": missing(FIGURES)}
 
 
-def register(subparsers: Any) -> None:
-    """Add ``list``, ``run`` and ``reproduce`` to the top-level sub-parsers.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        From the top-level parser.
-    """
-    p = add_command(subparsers, "list", "list the paper-figure cases", "twoinertia list --json")
+def _list_options(p: argparse.ArgumentParser) -> None:
     add_json(p, "print one JSON object: each case with its figure and default settings")
-    p.set_defaults(func=run_list)
 
-    p = add_command(
-        subparsers,
-        "run",
-        "run one case and print its metrics and settings",
-        "twoinertia run fig09_sine_invdz --set f_pd_Hz=10 --plot f.png",
-    )
+
+def _run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("case", metavar="CASE", help="case name (see 'twoinertia list')")
     p.add_argument(
         "--set",
@@ -313,14 +300,9 @@ def register(subparsers: Any) -> None:
     add_params(p)
     add_force(p, also="settings (e.g. a frequency above Nyquist)")
     add_json(p)
-    p.set_defaults(func=run_run)
 
-    p = add_command(
-        subparsers,
-        "reproduce",
-        "run every case, check the claims, write the report",
-        "twoinertia reproduce --only fig09_sine_nocomp,fig09_sine_invdz --out rep --strict",
-    )
+
+def _reproduce_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--out",
         metavar="DIR",
@@ -337,4 +319,28 @@ def register(subparsers: Any) -> None:
     add_force(p)
     add_json(p, "print one JSON object: the claims, the cases' metrics, the report's paths")
     p.add_argument("--strict", action="store_true", help="exit with code 1 when a claim fails")
-    p.set_defaults(func=run_reproduce)
+
+
+COMMANDS = (
+    Command(
+        "list",
+        "list the paper-figure cases",
+        "twoinertia list --json",
+        run=run_list,
+        options=(_list_options,),
+    ),
+    Command(
+        "run",
+        "run one case and print its metrics and settings",
+        "twoinertia run fig09_sine_invdz --set f_pd_Hz=10 --plot f.png",
+        run=run_run,
+        options=(_run_options,),
+    ),
+    Command(
+        "reproduce",
+        "run every case, check the claims, write the report",
+        "twoinertia reproduce --only fig09_sine_nocomp,fig09_sine_invdz --out rep --strict",
+        run=run_reproduce,
+        options=(_reproduce_options,),
+    ),
+)

@@ -7,7 +7,7 @@ from typing import Any
 
 from twoinertia import limits
 from twoinertia.cli._common import (
-    add_command,
+    Command,
     add_force,
     add_json,
     add_params,
@@ -15,7 +15,7 @@ from twoinertia.cli._common import (
     print_json,
 )
 
-__all__ = ["register"]
+__all__ = ["COMMANDS"]
 
 
 def run_design(args: argparse.Namespace) -> int:
@@ -146,22 +146,7 @@ def _print_text(out: dict[str, Any], delay: bool) -> None:
     )
 
 
-def register(subparsers: Any) -> None:
-    """Add ``design`` to the top-level sub-parsers.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        From the top-level parser.
-    """
-    p = add_command(
-        subparsers,
-        "design",
-        "design the Fig. 7 controller: gains, margins, sigmoid",
-        "twoinertia design --params bench.toml --velocity ideal --json",
-    )
-    add_params(p)
-    add_json(p)
+def _options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--sigmoid-a",
         type=float,
@@ -196,4 +181,14 @@ def register(subparsers: Any) -> None:
         "--max-overshoot-pct", type=float, metavar="PCT", help="step-overshoot criterion [%%] (20)"
     )
     add_force(p, also="a weak design")
-    p.set_defaults(func=run_design)
+
+
+COMMANDS = (
+    Command(
+        "design",
+        "design the Fig. 7 controller: gains, margins, sigmoid",
+        "twoinertia design --params bench.toml --velocity ideal --json",
+        run=run_design,
+        options=(add_params, add_json, _options),
+    ),
+)

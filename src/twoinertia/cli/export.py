@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 from twoinertia.cli._common import (
-    add_command,
+    Command,
     add_force,
     add_json,
     add_params,
@@ -17,7 +18,7 @@ from twoinertia.cli._common import (
 )
 from twoinertia.errors import ParameterError
 
-__all__ = ["register"]
+__all__ = ["COMMANDS"]
 
 _DEFAULT_DT = 5e-4
 _DESIGN_SUFFIXES = (".toml", ".json")
@@ -113,74 +114,75 @@ def run_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: Any) -> None:
-    """Add ``export`` to the top-level sub-parsers.
+def _options(p: argparse.ArgumentParser, out: str) -> None:
+    """The options of ``export c`` and ``export fmu``; ``out``: the metavar of ``--out``."""
+    p.add_argument(
+        "model",
+        choices=["plant", "controller"],
+        help="the exact backlash plant, or the Fig. 7 controller",
+    )
+    add_params(p)
+    add_force(p)
+    p.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        metavar="S",
+        help=f"sampling period [s] ({_DEFAULT_DT:g})",
+    )
+    p.add_argument(
+        "--design",
+        metavar="FILE",
+        help="controller only: a design file (.toml or .json, twoinertia.export."
+        "design_file) instead of designing from --params",
+    )
+    p.add_argument(
+        "--compensation",
+        choices=["none", "inverse_dead_zone", "sigmoid"],
+        default=None,
+        help="controller from --params: the backlash compensation (default none; sigmoid "
+        "with K_sig tuned to the plant's eps by the Section VI rule)",
+    )
+    p.add_argument(
+        "--mode",
+        choices=["jtc", "ltc"],
+        default=None,
+        help="controller from --params: joint-torque (default) or load-side torque control",
+    )
+    p.add_argument(
+        "--write-design",
+        metavar="FILE",
+        help="controller only: also write the design used as a design file (.toml/.json)",
+    )
+    p.add_argument("--out", required=True, metavar=out, help=f"output {out}")
+    add_json(p)
 
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        From the top-level parser.
-    """
-    p = add_command(
-        subparsers,
+
+# Each format: name, help, example, what --out names.
+_FORMATS = (
+    (
+        "c",
+        "C99 source: twoinertia_plant.h/.c or twoinertia_controller.h/.c",
+        "twoinertia export c controller --params bench.toml --out gen",
+        "DIR",
+    ),
+    (
+        "fmu",
+        "FMI 2.0 co-simulation FMU (built with the system C compiler)",
+        "twoinertia export fmu plant --params bench.toml --out plant.fmu",
+        "X.fmu",
+    ),
+)
+COMMANDS = (
+    Command(
         "export",
         "the plant or the Fig. 7 controller as C99 source or an FMI 2.0 co-simulation FMU",
         "twoinertia export fmu controller --params bench.toml --out controller.fmu",
-    )
-    formats = p.add_subparsers(dest="format", metavar="FORMAT", required=True)
-    for fmt, what, out, example in (
-        (
-            "c",
-            "C99 source: twoinertia_plant.h/.c or twoinertia_controller.h/.c",
-            "DIR",
-            "twoinertia export c controller --params bench.toml --out gen",
+        commands=tuple(
+            Command(fmt, what, example, run=run_export, options=(partial(_options, out=out),))
+            for fmt, what, example, out in _FORMATS
         ),
-        (
-            "fmu",
-            "FMI 2.0 co-simulation FMU (built with the system C compiler)",
-            "X.fmu",
-            "twoinertia export fmu plant --params bench.toml --out plant.fmu",
-        ),
-    ):
-        q = add_command(formats, fmt, what, example)
-        q.add_argument(
-            "model",
-            choices=["plant", "controller"],
-            help="the exact backlash plant, or the Fig. 7 controller",
-        )
-        add_params(q)
-        add_force(q)
-        q.add_argument(
-            "--dt",
-            type=float,
-            default=None,
-            metavar="S",
-            help=f"sampling period [s] ({_DEFAULT_DT:g})",
-        )
-        q.add_argument(
-            "--design",
-            metavar="FILE",
-            help="controller only: a design file (.toml or .json, twoinertia.export."
-            "design_file) instead of designing from --params",
-        )
-        q.add_argument(
-            "--compensation",
-            choices=["none", "inverse_dead_zone", "sigmoid"],
-            default=None,
-            help="controller from --params: the backlash compensation (default none; sigmoid "
-            "with K_sig tuned to the plant's eps by the Section VI rule)",
-        )
-        q.add_argument(
-            "--mode",
-            choices=["jtc", "ltc"],
-            default=None,
-            help="controller from --params: joint-torque (default) or load-side torque control",
-        )
-        q.add_argument(
-            "--write-design",
-            metavar="FILE",
-            help="controller only: also write the design used as a design file (.toml/.json)",
-        )
-        q.add_argument("--out", required=True, metavar=out, help=f"output {out}")
-        add_json(q)
-        q.set_defaults(func=run_export)
+        dest="format",
+        metavar="FORMAT",
+    ),
+)

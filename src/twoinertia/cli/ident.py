@@ -18,11 +18,11 @@ from typing import Any
 
 from twoinertia import limits
 from twoinertia.cli._common import (
-    add_command,
+    Command,
     add_force,
+    add_int,
     add_json,
     add_params,
-    nonnegative_int,
     output_file,
     plant_params,
     print_json,
@@ -31,7 +31,7 @@ from twoinertia.cli._common import (
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams, save_params
 
-__all__ = ["register"]
+__all__ = ["COMMANDS"]
 
 
 def _read(args: argparse.Namespace, path: str | None = None, *, kt: bool = True) -> Any:
@@ -412,34 +412,11 @@ def _experiment_options(p: argparse.ArgumentParser) -> None:
     add_params(p)
     add_force(p)
     p.add_argument("--duration", type=float, metavar="S", help="run length [s]")
-    p.add_argument(
-        "--seed", type=nonnegative_int, default=0, metavar="N", help="random seed (default 0)"
-    )
+    add_int(p, "--seed", "random seed (default 0)", lowest=0, default=0)
     add_json(p, "print one JSON object: what was written (the log itself is the CSV)")
 
 
-def register(subparsers: Any) -> None:
-    """Add ``identify`` and ``experiment`` to the top-level sub-parsers.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        From the top-level parser.
-    """
-    ident = add_command(
-        subparsers,
-        "identify",
-        "identify the plant from a bench log",
-        "twoinertia identify frf frf.csv --period-s 1 --write-params bench.toml",
-    )
-    isub = ident.add_subparsers(dest="identify_command", metavar="WHAT", required=True)
-
-    p = add_command(
-        isub,
-        "frf",
-        "FRF and two-inertia fit (Figs. 4-5, Table I)",
-        "twoinertia identify frf frf.csv --period-s 1 --plot frf.png --write-params bench.toml",
-    )
+def _frf_options(p: argparse.ArgumentParser) -> None:
     _log_options(p)
     p.add_argument(
         "--period-s",
@@ -456,14 +433,9 @@ def register(subparsers: Any) -> None:
         help=f"backlash half-width [rad] for --write-params (default {PlantParams.eps:g},"
         " the PlantParams default: the FRF cannot see it)",
     )
-    p.set_defaults(func=run_identify_frf)
 
-    p = add_command(
-        isub,
-        "backlash",
-        "dead-zone half-width eps (contact estimate with a model; eq. (1), Fig. 6)",
-        "twoinertia identify backlash bl.csv --params bench.toml --json",
-    )
+
+def _backlash_options(p: argparse.ArgumentParser) -> None:
     _log_options(p, kt=False)
     p.add_argument(
         "--params",
@@ -484,15 +456,9 @@ def register(subparsers: Any) -> None:
         metavar="HZ",
         help="smoothing cutoff of the contact estimate [Hz] (default: from the reversal period)",
     )
-    p.set_defaults(func=run_identify_backlash)
 
-    p = add_command(
-        isub,
-        "bench",
-        "FRF fit and backlash in one go; writes the parameter file with uncertainties",
-        "twoinertia identify bench --frf frf.csv --period-s 1 --backlash bl.csv"
-        " --write-params bench.toml",
-    )
+
+def _bench_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frf", required=True, metavar="LOG", help="torque-excitation log")
     p.add_argument("--backlash", required=True, metavar="LOG", help="velocity-reversal log")
     p.add_argument(
@@ -516,36 +482,67 @@ def register(subparsers: Any) -> None:
         metavar="C",
         help="contact damping of the gear [N m s/rad] (default 0: pure dead zone)",
     )
-    p.set_defaults(func=run_identify_bench)
 
-    exp = add_command(
-        subparsers,
-        "experiment",
-        "simulate an identification run on the bench",
-        "twoinertia experiment frf --out frf.csv",
-    )
-    esub = exp.add_subparsers(dest="experiment_command", metavar="WHAT", required=True)
 
-    p = add_command(
-        esub,
-        "frf",
-        "torque excitation under a weak velocity loop (Figs. 4-5)",
-        "twoinertia experiment frf --out frf.csv --excitation chirp --seed 2",
-    )
-    _experiment_options(p)
+def _excitation_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--excitation",
         choices=("multisine", "chirp"),
         default="multisine",
         help="periodic excitation (default multisine)",
     )
-    p.set_defaults(func=run_experiment_frf)
 
-    p = add_command(
-        esub,
-        "backlash",
-        "drive-side velocity reversals (Fig. 6)",
-        "twoinertia experiment backlash --out bl.csv --duration 4",
-    )
-    _experiment_options(p)
-    p.set_defaults(func=run_experiment_backlash)
+
+COMMANDS = (
+    Command(
+        "identify",
+        "identify the plant from a bench log",
+        "twoinertia identify frf frf.csv --period-s 1 --write-params bench.toml",
+        commands=(
+            Command(
+                "frf",
+                "FRF and two-inertia fit (Figs. 4-5, Table I)",
+                "twoinertia identify frf frf.csv --period-s 1 --plot frf.png"
+                " --write-params bench.toml",
+                run=run_identify_frf,
+                options=(_frf_options,),
+            ),
+            Command(
+                "backlash",
+                "dead-zone half-width eps (contact estimate with a model; eq. (1), Fig. 6)",
+                "twoinertia identify backlash bl.csv --params bench.toml --json",
+                run=run_identify_backlash,
+                options=(_backlash_options,),
+            ),
+            Command(
+                "bench",
+                "FRF fit and backlash in one go; writes the parameter file with uncertainties",
+                "twoinertia identify bench --frf frf.csv --period-s 1 --backlash bl.csv"
+                " --write-params bench.toml",
+                run=run_identify_bench,
+                options=(_bench_options,),
+            ),
+        ),
+    ),
+    Command(
+        "experiment",
+        "simulate an identification run on the bench",
+        "twoinertia experiment frf --out frf.csv",
+        commands=(
+            Command(
+                "frf",
+                "torque excitation under a weak velocity loop (Figs. 4-5)",
+                "twoinertia experiment frf --out frf.csv --excitation chirp --seed 2",
+                run=run_experiment_frf,
+                options=(_experiment_options, _excitation_option),
+            ),
+            Command(
+                "backlash",
+                "drive-side velocity reversals (Fig. 6)",
+                "twoinertia experiment backlash --out bl.csv --duration 4",
+                run=run_experiment_backlash,
+                options=(_experiment_options,),
+            ),
+        ),
+    ),
+)

@@ -8,9 +8,9 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from twoinertia.cli._common import add_command, add_json, output_dir, positive_int, print_json
+from twoinertia.cli._common import Command, add_int, add_json, output_dir, print_json
 
-__all__ = ["register"]
+__all__ = ["COMMANDS"]
 
 
 def run_sweep(args: argparse.Namespace) -> int:
@@ -114,26 +114,7 @@ def _read(out: Any) -> Any:
     return SweepStore(out).read()
 
 
-def register(subparsers: Any) -> None:
-    """Add ``sweep`` to the top-level sub-parsers.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        From the top-level parser.
-    """
-    p = add_command(
-        subparsers,
-        "sweep",
-        "run a parameter sweep on Dask: Parquet results and a summary page",
-        "twoinertia sweep ksig_vs_eps --out ksig --max-runs 200",
-        description=(
-            "Run a parameter sweep: SPEC is a TOML file or a built-in map (--list). Runs on a "
-            "local Dask cluster (processes, one thread each), or on a running scheduler given "
-            "by --scheduler. One Parquet file per finished chunk in DIR "
-            "(pandas.read_parquet(DIR)); DIR/_summary.html holds the maps."
-        ),
-    )
+def _options(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", nargs="?", metavar="SPEC", help="spec file (.toml) or built-in name")
     p.add_argument("--out", metavar="DIR", help="results directory (default ./sweep-NAME)")
     p.add_argument(
@@ -141,19 +122,25 @@ def register(subparsers: Any) -> None:
         metavar="tcp://HOST:PORT",
         help="address of a running dask scheduler (default: start a local cluster)",
     )
-    p.add_argument(
-        "--workers",
-        type=positive_int,
-        metavar="N",
-        help="workers of the local cluster (default: one per core)",
-    )
+    add_int(p, "--workers", "workers of the local cluster (default: one per core)")
     p.add_argument("--resume", action="store_true", help="finish the sweep already in DIR")
-    p.add_argument(
-        "--max-runs",
-        type=positive_int,
-        metavar="N",
-        help="run an evenly spread subset of N runs (a quick look)",
-    )
+    add_int(p, "--max-runs", "run an evenly spread subset of N runs (a quick look)")
     p.add_argument("--list", action="store_true", help="list the built-in sweeps")
     add_json(p, "print one JSON object: the run, its status counts and the headline numbers")
-    p.set_defaults(func=run_sweep)
+
+
+COMMANDS = (
+    Command(
+        "sweep",
+        "run a parameter sweep on Dask: Parquet results and a summary page",
+        "twoinertia sweep ksig_vs_eps --out ksig --max-runs 200",
+        run=run_sweep,
+        options=(_options,),
+        description=(
+            "Run a parameter sweep: SPEC is a TOML file or a built-in map (--list). Runs on a "
+            "local Dask cluster (processes, one thread each), or on a running scheduler given "
+            "by --scheduler. One Parquet file per finished chunk in DIR "
+            "(pandas.read_parquet(DIR)); DIR/_summary.html holds the maps."
+        ),
+    ),
+)
