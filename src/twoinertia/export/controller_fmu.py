@@ -36,12 +36,13 @@ import os
 from pathlib import Path
 
 from twoinertia import __version__
+from twoinertia._docs import fill_doc
 from twoinertia.controller import OUT, ControllerDesign
 from twoinertia.errors import ParameterError
 
 from .controller_c import controller_c_sources
 from .csource import render
-from .fmu import FmuModel, FmuVariable, build_fmu
+from .fmu import DOCS, FmuModel, FmuVariable, build_fmu
 
 __all__ = ["CONTROLLER_FMU_ID", "build_controller_fmu", "controller_fmu_model"]
 
@@ -158,30 +159,12 @@ def controller_fmu_model(design: ControllerDesign) -> FmuModel:
             )
         )
         lines.append("    r[FMU_VR_fault_code] = s[TWOINERTIA_CONTROLLER_FAULT_CODE];")
+    values = [(name, unit, text, getattr(design, name)) for name, unit, text in _PARAMETERS]
+    values += [(name, unit, text, getattr(design.nominal, f)) for name, f, unit, text in _NOMINAL]
     parameters = [
-        FmuVariable(
-            name,
-            "parameter",
-            unit,
-            f"{text} ({_STRUCTURAL})",
-            start=float(getattr(design, name)),
-            variability="fixed",
-            structural=True,
-        )
-        for name, unit, text in _PARAMETERS
-        if math.isfinite(getattr(design, name))  # T_max = inf: no limit, no parameter
-    ]
-    parameters += [
-        FmuVariable(
-            name,
-            "parameter",
-            unit,
-            f"{text} ({_STRUCTURAL})",
-            start=float(getattr(design.nominal, field)),
-            variability="fixed",
-            structural=True,
-        )
-        for name, field, unit, text in _NOMINAL
+        FmuVariable.structural_parameter(name, unit, f"{text} ({_STRUCTURAL})", value)
+        for name, unit, text, value in values
+        if math.isfinite(value)  # T_max = inf: no limit, no parameter
     ]
     sources[_ADAPTER + ".h"] = render(_ADAPTER + ".h", version=__version__)
     sources[_ADAPTER + ".c"] = render(
@@ -201,6 +184,7 @@ def controller_fmu_model(design: ControllerDesign) -> FmuModel:
     )
 
 
+@fill_doc(DOCS)
 def build_controller_fmu(design: ControllerDesign, out: str | os.PathLike[str]) -> Path:
     """Build the controller FMU (`controller_fmu_model`) and write it to ``out``.
 
@@ -208,12 +192,8 @@ def build_controller_fmu(design: ControllerDesign, out: str | os.PathLike[str]) 
     ----------
     design : ControllerDesign
         The controller.
-    out : str or PathLike
-        The ``.fmu`` file (written atomically).
+    {{out}}
 
-    Returns
-    -------
-    Path
-        ``out``.
+    {{returns_out}}
     """
     return build_fmu(controller_fmu_model(design), out)

@@ -80,6 +80,19 @@ _C_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _FILE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*\.[ch]\Z")
 _WRAPPER_HEADER = "fmu_model.h"
 _WRAPPER_SOURCE = "fmi2_cosim.c"
+DOCS = {
+    "out": """
+        out : str or PathLike
+            The ``.fmu`` file (written atomically).
+        """,
+    "returns_out": """
+        Returns
+        -------
+        Path
+            ``out``.
+        """,
+}
+"""Documentation the FMU builders of the models share (`twoinertia._docs.fill_doc`)."""
 
 
 @dataclass(frozen=True)
@@ -118,6 +131,33 @@ class FmuVariable:
     variability: str | None = None
     structural: bool = False
     depends_on: tuple[str, ...] = ()
+
+    @classmethod
+    def structural_parameter(
+        cls, name: str, unit: str, description: str, start: float
+    ) -> FmuVariable:
+        """A parameter baked into the model's constants: fixed, refusing any value but ``start``.
+
+        Parameters
+        ----------
+        name, unit, description : str
+            As for `FmuVariable`.
+        start : float
+            The value baked in.
+
+        Returns
+        -------
+        FmuVariable
+        """
+        return cls(
+            name,
+            "parameter",
+            unit,
+            description,
+            start=float(start),
+            variability="fixed",
+            structural=True,
+        )
 
     def __post_init__(self) -> None:
         if not _C_NAME.match(self.name):

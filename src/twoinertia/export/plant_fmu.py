@@ -21,11 +21,12 @@ import os
 from pathlib import Path
 
 from twoinertia import __version__
+from twoinertia._docs import fill_doc
 from twoinertia.params import PlantParams
 from twoinertia.plant import plant_tables
 
 from .csource import render
-from .fmu import FmuModel, FmuVariable, build_fmu
+from .fmu import DOCS, FmuModel, FmuVariable, build_fmu
 from .plant_c import plant_c_sources
 
 __all__ = ["PLANT_FMU_ID", "build_plant_fmu", "plant_fmu_model"]
@@ -73,14 +74,11 @@ def plant_fmu_model(params: PlantParams, dt: float = 5e-4) -> FmuModel:
     dt = plant_tables(params, dt).dt
     units = PlantParams.units()
     parameters = tuple(
-        FmuVariable(
+        FmuVariable.structural_parameter(
             name,
-            "parameter",
             units[name],
             f"{_PARAMETER_TEXT[name]} (structural: baked into the tables at export)",
-            start=float(value),
-            variability="fixed",
-            structural=True,
+            value,
         )
         for name, value in params.to_dict().items()
     )
@@ -99,6 +97,7 @@ def plant_fmu_model(params: PlantParams, dt: float = 5e-4) -> FmuModel:
     )
 
 
+@fill_doc(DOCS)
 def build_plant_fmu(params: PlantParams, out: str | os.PathLike[str], dt: float = 5e-4) -> Path:
     """Build the plant FMU (`plant_fmu_model`) and write it to ``out``.
 
@@ -106,14 +105,10 @@ def build_plant_fmu(params: PlantParams, out: str | os.PathLike[str], dt: float 
     ----------
     params : PlantParams
         The plant.
-    out : str or PathLike
-        The ``.fmu`` file (written atomically).
+    {{out}}
     dt : float
         Sampling period [s], the fixed communication step.
 
-    Returns
-    -------
-    Path
-        ``out``.
+    {{returns_out}}
     """
     return build_fmu(plant_fmu_model(params, dt), out)
