@@ -92,8 +92,13 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     return fmi2OK;
 }
 
-static void set_start_values(instance_t *inst)
+/* The state after fmi2Instantiate and fmi2Reset: start values, time 0, not yet initialized. */
+static void set_instantiated(instance_t *inst)
 {
+    inst->phase = INSTANTIATED;
+    inst->start_time = 0.0;
+    inst->time = 0.0;
+    inst->n_steps = 0.0;
     memcpy(inst->r, START, sizeof START);
 }
 
@@ -135,11 +140,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     memcpy(inst->name, instanceName, len + 1);
     inst->cb = *functions;
     inst->logging_on = loggingOn != fmi2False;
-    inst->phase = INSTANTIATED;
-    inst->start_time = 0.0;
-    inst->time = 0.0;
-    inst->n_steps = 0.0;
-    set_start_values(inst);
+    set_instantiated(inst);
     return inst;
 }
 
@@ -205,12 +206,7 @@ fmi2Status fmi2Terminate(fmi2Component c)
 
 fmi2Status fmi2Reset(fmi2Component c)
 {
-    instance_t *inst = (instance_t *)c;
-    inst->phase = INSTANTIATED;
-    inst->start_time = 0.0;
-    inst->time = 0.0;
-    inst->n_steps = 0.0;
-    set_start_values(inst);
+    set_instantiated((instance_t *)c);
     return fmi2OK;
 }
 
@@ -303,53 +299,22 @@ static fmi2Status no_variables(instance_t *inst, size_t nvr, const char *type)
     return fail(inst, msg);
 }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Integer value[])
-{
-    (void)vr;
-    (void)value;
-    return no_variables((instance_t *)c, nvr, "Integer");
-}
+/* The Integer, Boolean and String accessors: only an empty request succeeds. */
+#define NO_VARIABLES(function, value_type, type)                                                \
+    fmi2Status function(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,             \
+                        value_type value[])                                                     \
+    {                                                                                           \
+        (void)vr;                                                                               \
+        (void)value;                                                                            \
+        return no_variables((instance_t *)c, nvr, type);                                        \
+    }
 
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Boolean value[])
-{
-    (void)vr;
-    (void)value;
-    return no_variables((instance_t *)c, nvr, "Boolean");
-}
-
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                         fmi2String value[])
-{
-    (void)vr;
-    (void)value;
-    return no_variables((instance_t *)c, nvr, "String");
-}
-
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Integer value[])
-{
-    (void)vr;
-    (void)value;
-    return no_variables((instance_t *)c, nvr, "Integer");
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Boolean value[])
-{
-    (void)vr;
-    (void)value;
-    return no_variables((instance_t *)c, nvr, "Boolean");
-}
-
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                         const fmi2String value[])
-{
-    (void)vr;
-    (void)value;
-    return no_variables((instance_t *)c, nvr, "String");
-}
+NO_VARIABLES(fmi2GetInteger, fmi2Integer, "Integer")
+NO_VARIABLES(fmi2GetBoolean, fmi2Boolean, "Boolean")
+NO_VARIABLES(fmi2GetString, fmi2String, "String")
+NO_VARIABLES(fmi2SetInteger, const fmi2Integer, "Integer")
+NO_VARIABLES(fmi2SetBoolean, const fmi2Boolean, "Boolean")
+NO_VARIABLES(fmi2SetString, const fmi2String, "String")
 
 /* Not provided (the capability flags in modelDescription.xml say so). */
 static fmi2Status unsupported(fmi2Component c, const char *what)
@@ -479,12 +444,19 @@ fmi2Status fmi2CancelStep(fmi2Component c)
     return unsupported(c, "fmi2CancelStep (canRunAsynchronuously = false)");
 }
 
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
-{
-    (void)s;
-    (void)value;
-    return unsupported(c, "fmi2GetStatus (fmi2DoStep never returns fmi2Pending)");
-}
+/* The status kinds this FMU does not report. */
+#define UNSUPPORTED_STATUS(function, value_type, what)                                          \
+    fmi2Status function(fmi2Component c, const fmi2StatusKind s, value_type *value)             \
+    {                                                                                           \
+        (void)s;                                                                                \
+        (void)value;                                                                            \
+        return unsupported(c, what);                                                            \
+    }
+
+UNSUPPORTED_STATUS(fmi2GetStatus, fmi2Status,
+                   "fmi2GetStatus (fmi2DoStep never returns fmi2Pending)")
+UNSUPPORTED_STATUS(fmi2GetIntegerStatus, fmi2Integer, "fmi2GetIntegerStatus")
+UNSUPPORTED_STATUS(fmi2GetStringStatus, fmi2String, "fmi2GetStringStatus")
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
@@ -496,13 +468,6 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     return unsupported(c, "fmi2GetRealStatus for this status kind");
 }
 
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
-{
-    (void)s;
-    (void)value;
-    return unsupported(c, "fmi2GetIntegerStatus");
-}
-
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
     instance_t *inst = (instance_t *)c;
@@ -512,11 +477,4 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
         return fmi2OK;
     }
     return unsupported(c, "fmi2GetBooleanStatus for this status kind");
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
-{
-    (void)s;
-    (void)value;
-    return unsupported(c, "fmi2GetStringStatus");
 }
