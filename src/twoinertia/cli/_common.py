@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from twoinertia import limits
+from twoinertia._docs import fill_doc
 from twoinertia._files import atomic_open
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams, load_params
@@ -34,6 +35,14 @@ __all__ = [
     "print_json",
     "progress",
 ]
+
+_DOCS = {
+    "p": """
+        p : argparse.ArgumentParser
+            The command's parser.
+        """,
+}
+"""Documentation the option adders share (`twoinertia._docs.fill_doc`)."""
 
 
 @dataclass(frozen=True)
@@ -121,34 +130,38 @@ class Command:
         return p
 
 
+@fill_doc(_DOCS)
 def add_json(p: argparse.ArgumentParser, what: str = "print one JSON object (SI units)") -> None:
     """Add ``--json``.
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The command's parser.
+    {{p}}
     what : str
         Help text.
     """
     p.add_argument("--json", action="store_true", help=what)
 
 
-def add_params(p: argparse.ArgumentParser) -> None:
-    """Add ``--params FILE`` (plant parameters; default Table I).
+@fill_doc(_DOCS)
+def add_params(p: argparse.ArgumentParser, force_also: str = "") -> None:
+    """Add ``--params FILE`` (plant parameters; default Table I) and its `add_force`.
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The command's parser.
+    {{p}}
+    force_also : str
+        What else ``--force`` overrides (`add_force`'s ``also``).
     """
     p.add_argument(
         "--params",
         metavar="FILE",
         help="plant parameters (TOML, [plant] table; default Table I, eps = 6 mrad)",
     )
+    add_force(p, also=force_also)
 
 
+@fill_doc(_DOCS)
 def add_force(p: argparse.ArgumentParser, also: str = "") -> None:
     """Add ``--force``: implausible values (never non-finite ones) warn instead of failing.
 
@@ -156,8 +169,7 @@ def add_force(p: argparse.ArgumentParser, also: str = "") -> None:
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The command's parser.
+    {{p}}
     also : str
         What else the flag overrides, appended to the help (e.g. "a weak design").
     """
@@ -199,6 +211,7 @@ def _int_at_least(text: str, lowest: int) -> int:
     return value
 
 
+@fill_doc(_DOCS)
 def add_int(
     p: argparse.ArgumentParser, flag: str, help: str, *, lowest: int = 1, default: int | None = None
 ) -> None:
@@ -206,8 +219,7 @@ def add_int(
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The command's parser.
+    {{p}}
     flag : str
         The option, e.g. ``"--workers"``.
     help : str

@@ -6,14 +6,7 @@ import argparse
 import math
 from typing import Any
 
-from twoinertia.cli._common import (
-    Command,
-    add_force,
-    add_json,
-    add_params,
-    plant_params,
-    print_json,
-)
+from twoinertia.cli._common import Command, add_json, add_params, plant_params, print_json
 from twoinertia.params import PlantParams
 
 __all__ = ["COMMANDS"]
@@ -59,6 +52,6 @@ COMMANDS = (
         "resonance, antiresonance and poles of the plant (Figs. 3-5)",
         "twoinertia analyze --params bench.toml --json",
         run=run_analyze,
-        options=(add_params, add_force, add_json),
+        options=(add_params, add_json),
     ),
 )

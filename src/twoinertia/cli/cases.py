@@ -15,7 +15,6 @@ from typing import Any
 from twoinertia import limits
 from twoinertia.cli._common import (
     Command,
-    add_force,
     add_json,
     add_params,
     atomic_open,
@@ -297,8 +296,7 @@ def _run_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--out", metavar="FILE.csv", help="write the main trace (or data) as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="write a quick-look plot")
-    add_params(p)
-    add_force(p, also="settings (e.g. a frequency above Nyquist)")
+    add_params(p, force_also="settings (e.g. a frequency above Nyquist)")
     add_json(p)
 
 
@@ -316,7 +314,6 @@ def _reproduce_options(p: argparse.ArgumentParser) -> None:
         help="comma-separated case names (repeatable); default all",
     )
     add_params(p)
-    add_force(p)
     add_json(p, "print one JSON object: the claims, the cases' metrics, the report's paths")
     p.add_argument("--strict", action="store_true", help="exit with code 1 when a claim fails")
 

@@ -6,14 +6,7 @@ import argparse
 from typing import Any
 
 from twoinertia import limits
-from twoinertia.cli._common import (
-    Command,
-    add_force,
-    add_json,
-    add_params,
-    plant_params,
-    print_json,
-)
+from twoinertia.cli._common import Command, add_json, add_params, plant_params, print_json
 
 __all__ = ["COMMANDS"]
 
@@ -147,6 +140,8 @@ def _print_text(out: dict[str, Any], delay: bool) -> None:
 
 
 def _options(p: argparse.ArgumentParser) -> None:
+    add_params(p, force_also="a weak design")
+    add_json(p)
     p.add_argument(
         "--sigmoid-a",
         type=float,
@@ -180,7 +175,6 @@ def _options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--max-overshoot-pct", type=float, metavar="PCT", help="step-overshoot criterion [%%] (20)"
     )
-    add_force(p, also="a weak design")
 
 
 COMMANDS = (
@@ -189,6 +183,6 @@ COMMANDS = (
         "design the Fig. 7 controller: gains, margins, sigmoid",
         "twoinertia design --params bench.toml --velocity ideal --json",
         run=run_design,
-        options=(add_params, add_json, _options),
+        options=(_options,),
     ),
 )

@@ -9,7 +9,6 @@ from typing import Any
 
 from twoinertia.cli._common import (
     Command,
-    add_force,
     add_json,
     add_params,
     output_file,
@@ -122,7 +121,6 @@ def _options(p: argparse.ArgumentParser, out: str) -> None:
         help="the exact backlash plant, or the Fig. 7 controller",
     )
     add_params(p)
-    add_force(p)
     p.add_argument(
         "--dt",
         type=float,

@@ -410,7 +410,6 @@ def _log_options(p: argparse.ArgumentParser, *, kt: bool = True, log: bool = Tru
 def _experiment_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="LOG.csv", help="log file to write")
     add_params(p)
-    add_force(p)
     p.add_argument("--duration", type=float, metavar="S", help="run length [s]")
     add_int(p, "--seed", "random seed (default 0)", lowest=0, default=0)
     add_json(p, "print one JSON object: what was written (the log itself is the CSV)")
