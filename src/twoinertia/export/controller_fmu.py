@@ -39,6 +39,7 @@ from twoinertia import __version__
 from twoinertia._docs import fill_doc
 from twoinertia.controller import OUT, ControllerDesign
 from twoinertia.errors import ParameterError
+from twoinertia.params import PlantParams
 
 from .controller_c import controller_c_sources
 from .csource import render
@@ -72,13 +73,14 @@ _PARAMETERS = (
     ("a", "1/rad", "sigmoid steepness (eq. 4)"),
     ("T_max", "N m", "motor torque limit"),
 )
+# The nominal plant as structural parameters: (name, PlantParams field, text).
 _NOMINAL = (
-    ("J_Mn", "J_M", "kg m^2", "nominal motor-side inertia"),
-    ("J_Ln", "J_L", "kg m^2", "nominal load-side inertia"),
-    ("D_Mn", "D_M", "N m s/rad", "nominal motor-side viscous friction"),
-    ("D_Ln", "D_L", "N m s/rad", "nominal load-side viscous friction"),
-    ("K_n", "K", "N m/rad", "nominal torsional stiffness"),
-    ("eps_n", "eps", "rad", "nominal dead-zone half-width"),
+    ("J_Mn", "J_M", "nominal motor-side inertia"),
+    ("J_Ln", "J_L", "nominal load-side inertia"),
+    ("D_Mn", "D_M", "nominal motor-side viscous friction"),
+    ("D_Ln", "D_L", "nominal load-side viscous friction"),
+    ("K_n", "K", "nominal torsional stiffness"),
+    ("eps_n", "eps", "nominal dead-zone half-width"),
 )
 _STRUCTURAL = "structural: baked into the coefficients at export"
 
@@ -112,9 +114,7 @@ def controller_fmu_model(design: ControllerDesign) -> FmuModel:
     FmuModel
         Ready for `twoinertia.export.fmu.build_fmu`.
     """
-    if not isinstance(design, ControllerDesign):
-        raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
-    sources = controller_c_sources(design)
+    sources = controller_c_sources(design)  # checks that design is a ControllerDesign
     angles = design.velocity.method != "ideal"
     if angles:
         measured = (
@@ -160,7 +160,8 @@ def controller_fmu_model(design: ControllerDesign) -> FmuModel:
         )
         lines.append("    r[FMU_VR_fault_code] = s[TWOINERTIA_CONTROLLER_FAULT_CODE];")
     values = [(name, unit, text, getattr(design, name)) for name, unit, text in _PARAMETERS]
-    values += [(name, unit, text, getattr(design.nominal, f)) for name, f, unit, text in _NOMINAL]
+    units = PlantParams.units()
+    values += [(name, units[f], text, getattr(design.nominal, f)) for name, f, text in _NOMINAL]
     parameters = [
         FmuVariable.structural_parameter(name, unit, f"{text} ({_STRUCTURAL})", value)
         for name, unit, text, value in values
