@@ -6,17 +6,10 @@ import argparse
 import math
 from typing import Any
 
-from twoinertia.cli._common import (
-    add_command,
-    add_force,
-    add_json,
-    add_params,
-    plant_params,
-    print_json,
-)
+from twoinertia.cli._common import Command, add_json, add_params, plant_params, print_json
 from twoinertia.params import PlantParams
 
-__all__ = ["register"]
+__all__ = ["COMMANDS"]
 
 
 def run_analyze(args: argparse.Namespace) -> int:
@@ -53,21 +46,12 @@ def run_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: Any) -> None:
-    """Add ``analyze`` to the top-level sub-parsers.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        From the top-level parser.
-    """
-    p = add_command(
-        subparsers,
+COMMANDS = (
+    Command(
         "analyze",
         "resonance, antiresonance and poles of the plant (Figs. 3-5)",
         "twoinertia analyze --params bench.toml --json",
-    )
-    add_params(p)
-    add_force(p)
-    add_json(p)
-    p.set_defaults(func=run_analyze)
+        run=run_analyze,
+        options=(add_params, add_json),
+    ),
+)

@@ -9,8 +9,8 @@ FMU archive::
     sources/                          every .c and .h, to rebuild on other platforms
 
 The FMI side is the generic wrapper ``templates/fmi2_cosim.c`` over the
-vendored, unchanged FMI 2.0.5 headers (``fmi2/``, BSD-2-Clause, with their
-notice). The model side is an *adapter*: a header (``FmuModel.adapter_header``)
+vendored, unchanged FMI 2.0.5 headers (``vendor/fmi2/``, BSD-2-Clause, with
+their notice). The model side is an *adapter*: a header (``FmuModel.adapter_header``)
 defining the C type ``fmu_model`` and sources implementing the three
 functions that ``fmu_model.h`` declares (reset, outputs, step; see that
 template). Every Real variable lives in one array indexed by its value
@@ -80,6 +80,19 @@ _C_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _FILE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*\.[ch]\Z")
 _WRAPPER_HEADER = "fmu_model.h"
 _WRAPPER_SOURCE = "fmi2_cosim.c"
+DOCS = {
+    "out": """
+        out : str or PathLike
+            The ``.fmu`` file (written atomically).
+        """,
+    "returns_out": """
+        Returns
+        -------
+        Path
+            ``out``.
+        """,
+}
+"""Documentation the FMU builders of the models share (`twoinertia._docs.fill_doc`)."""
 
 
 @dataclass(frozen=True)
@@ -118,6 +131,33 @@ class FmuVariable:
     variability: str | None = None
     structural: bool = False
     depends_on: tuple[str, ...] = ()
+
+    @classmethod
+    def structural_parameter(
+        cls, name: str, unit: str, description: str, start: float
+    ) -> FmuVariable:
+        """A parameter baked into the model's constants: fixed, refusing any value but ``start``.
+
+        Parameters
+        ----------
+        name, unit, description : str
+            As for `FmuVariable`.
+        start : float
+            The value baked in.
+
+        Returns
+        -------
+        FmuVariable
+        """
+        return cls(
+            name,
+            "parameter",
+            unit,
+            description,
+            start=float(start),
+            variability="fixed",
+            structural=True,
+        )
 
     def __post_init__(self) -> None:
         if not _C_NAME.match(self.name):
@@ -203,8 +243,8 @@ class FmuModel:
 
 
 def fmi2_headers() -> dict[str, bytes]:
-    """The three FMI 2.0.5 headers, byte for byte as released (see ``fmi2/README.md``)."""
-    pkg = resources.files("twoinertia.export").joinpath("fmi2")
+    """The three FMI 2.0.5 headers, byte for byte as released (see ``vendor/fmi2/README.md``)."""
+    pkg = resources.files("twoinertia.export").joinpath("vendor").joinpath("fmi2")
     return {name: pkg.joinpath(name).read_bytes() for name in FMI2_HEADERS}
 
 
