@@ -44,3 +44,16 @@ def test_unknown_fragment_fails_at_decoration() -> None:
 
             {{nope}}
             """
+
+
+def test_a_two_line_fragment_keeps_its_description_indented() -> None:
+    # inspect.cleandoc would dedent the second line on its own (it treats the first
+    # line apart); the rendered entry must read as numpydoc writes it.
+    @fill_doc({"path": "\n    path : str\n        Output file.\n"})
+    def f() -> None:
+        """Summary.
+
+        {{path}}
+        """
+
+    assert f.__doc__ == "Summary.\n\n        path : str\n            Output file.\n        "

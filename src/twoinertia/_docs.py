@@ -10,8 +10,8 @@ silently in the rendered help.
 
 from __future__ import annotations
 
-import inspect
 import re
+import textwrap
 from collections.abc import Callable, Mapping
 from typing import TypeVar
 
@@ -27,7 +27,8 @@ def fill_doc(fragments: Mapping[str, str]) -> Callable[[_T], _T]:
     Parameters
     ----------
     fragments : mapping of str to str
-        Fragment texts (numpydoc lines, without common indentation) by name.
+        Fragment texts (numpydoc lines) by name; their common indentation and
+        leading and trailing blank lines are removed.
 
     Returns
     -------
@@ -52,7 +53,7 @@ def fill_doc(fragments: Mapping[str, str]) -> Callable[[_T], _T]:
                         f"docstring of {getattr(obj, '__qualname__', obj)!r} names the "
                         f"unknown fragment {{{{{name}}}}}"
                     )
-                text = inspect.cleandoc(fragments[name])
+                text = textwrap.dedent(fragments[name]).strip("\n")
                 return "\n".join(pad + line if line else "" for line in text.splitlines())
 
             obj.__doc__ = _PLACEHOLDER.sub(indent, doc)
