@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from twoinertia._docs import fill_doc
-from twoinertia._files import atomic_open
 from twoinertia.ident.backlash import BacklashResult
 from twoinertia.ident.bench import BenchResult
 from twoinertia.ident.fit import FitResult
 from twoinertia.ident.frf import FRF
 from twoinertia.ident.logs import Log
+from twoinertia.plots.style import save_png
 
 __all__ = ["plot_backlash", "plot_bench", "plot_frf"]
 
@@ -43,13 +43,6 @@ def _figure(nrows: int, ncols: int, size: tuple[float, float]):
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, ncols, squeeze=False, sharex="col")
     return fig, axes
-
-
-def _write(fig, path: str | os.PathLike[str]) -> Path:
-    """Write ``fig`` as PNG, atomically (nothing half-written is left)."""
-    with atomic_open(path, "wb") as fh:
-        fig.savefig(fh, dpi=100, format="png")
-    return Path(path)
 
 
 @fill_doc(_DOC)
@@ -93,7 +86,7 @@ def plot_frf(frf: FRF, fit: FitResult, path: str | os.PathLike[str]) -> Path:
         f"two-inertia fit: resonance {fit.f_resonance_Hz:.2f} Hz,"
         f" antiresonance {fit.f_antiresonance_Hz:.2f} Hz ({frf.method}, grey: fitted band)"
     )
-    return _write(fig, path)
+    return save_png(fig, path)
 
 
 @fill_doc(_DOC)
@@ -110,7 +103,7 @@ def plot_backlash(log: Log, result: BacklashResult, path: str | os.PathLike[str]
     """
     fig, ax = _figure(2, 1, (10.0, 6.0))
     _draw_backlash(ax[0, 0], ax[1, 0], log, result)
-    return _write(fig, path)
+    return save_png(fig, path)
 
 
 def _draw_frf(ax_mag, ax_phase, frf: FRF, fit: FitResult) -> None:
@@ -198,4 +191,4 @@ def plot_bench(result: BenchResult, path: str | os.PathLike[str]) -> Path:
         f"bench: J_M = {p.J_M:.4g}, J_L = {p.J_L:.4g} kg m^2, K = {p.K:.4g} N m/rad,"
         f" D_M = {p.D_M:.3g}, D_L = {p.D_L:.3g} N m s/rad, eps = {1e3 * p.eps:.4g} mrad"
     )
-    return _write(fig, path)
+    return save_png(fig, path)
