@@ -13,10 +13,11 @@ Measured in one run, each against a baseline timed in the same run:
   the file cache hot), then the median of ``--reproduce-runs`` runs, as a ratio
   to the pure-Python RK4 baseline of BENCH-A (`bench_a.run_python_rk4`, median
   of ``--runs`` calls in this process before each ``reproduce`` run, interleaved
-  with them; target <= 60x), with where the time goes
-  (the cases, the figures, the rest: interpreter start, imports, writing) read
-  from the command's progress lines; the same ratio of CPU times (user +
-  system) is given too, as it depends less on the load of a shared machine;
+  with them; target <= 60x), with where the time goes (the cases and figures,
+  in as many processes as the machine gives, and the rest: interpreter start,
+  imports, writing) read from the command's last progress line; the same ratio
+  of CPU times (user + system, the worker processes included) is given too, as
+  it depends less on the load of a shared machine;
 * the ``duplicates`` command's count of pairs of repeated code in ``src/``
   (target <= 5).
 
@@ -47,8 +48,7 @@ HEAVY = ("matplotlib.pyplot", "control", "scipy.signal")
 IMPORT_RATIO_MAX = 3.0
 REPRODUCE_RATIO_MAX = 60.0
 DUPLICATES_MAX = 5
-_PROGRESS = re.compile(r"\] (case|figure) \S+ \(([\d.]+) s[;)]")
-_FIGURE_PHASE = re.compile(r"; \d+ figures in ([\d.]+) s, \d+ process")
+_WORK = re.compile(r"\(cases and figures: ([\d.]+) s in (\d+) process")
 
 
 def _cli() -> list[str]:
@@ -97,14 +97,15 @@ def reproduce_times(runs: int, baseline: Callable[[], object], per_round: int) -
     ``reproduce``, so both see the same machine load (timed apart, the
     baseline came out 10-60 % slower than in `bench_a`'s interleaved rounds
     and flattered the ratio). Returns the wall and CPU time of ``reproduce``,
-    its cases and figures, and ``baseline_s``, ``baseline_cpu_s``.
+    the wall time of its cases and figures and its process count, and
+    ``baseline_s``, ``baseline_cpu_s``.
     """
     out = tempfile.mkdtemp(prefix="bench_startup_")
     try:
         cmd = [*_cli(), "reproduce", "--out", out]
         _wall(cmd)  # warm-up: numba cache, file cache
         baseline()
-        totals, cpus, cases, figures = [], [], [], []
+        totals, cpus, work, procs = [], [], [], []
         base_wall, base_cpu = [], []
         for _ in range(runs):
             for _ in range(per_round):
@@ -113,22 +114,21 @@ def reproduce_times(runs: int, baseline: Callable[[], object], per_round: int) -
                 base_wall.append(time.perf_counter() - t0)
                 base_cpu.append(time.process_time() - c0)
             elapsed, cpu, proc = _timed(cmd)
-            steps = _PROGRESS.findall(proc.stderr)
+            m = _WORK.search(proc.stderr)
             totals.append(elapsed)
             cpus.append(cpu)
-            cases.append(sum(float(s) for kind, s in steps if kind == "case"))
-            phase = _FIGURE_PHASE.search(proc.stderr)  # wall time, figures drawn in parallel
-            figures.append(float(phase.group(1)) if phase else 0.0)
+            work.append(float(m.group(1)) if m else float("nan"))
+            procs.append(int(m.group(2)) if m else 0)
     finally:
         shutil.rmtree(out, ignore_errors=True)
     total = statistics.median(totals)
-    c, f = statistics.median(cases), statistics.median(figures)
+    w = statistics.median(work)
     return {
         "total_s": total,
         "cpu_s": statistics.median(cpus),
-        "cases_s": c,
-        "figures_s": f,
-        "rest_s": total - c - f,
+        "work_s": w,
+        "rest_s": total - w,
+        "processes": max(procs),
         "baseline_s": statistics.median(base_wall),
         "baseline_cpu_s": statistics.median(base_cpu),
     }
@@ -224,8 +224,8 @@ def format_table(r: dict[str, Any]) -> str:
                 "(less sensitive to the machine's load)",
             ),
             row(
-                "  of which cases, figures, rest",
-                f"{rep['cases_s']:.2f}, {rep['figures_s']:.2f}, {rep['rest_s']:.2f} s",
+                f"  of which cases and figures ({rep['processes']} processes), rest",
+                f"{rep['work_s']:.2f}, {rep['rest_s']:.2f} s",
                 "(rest: interpreter start, imports, writing)",
             ),
             row(

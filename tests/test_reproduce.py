@@ -122,43 +122,87 @@ def test_report_page_renders_every_figure_in_headless_chromium(run, tmp_path: Pa
     assert "Where the paper does not add up" in dom
 
 
-# Figures drawn in forked workers (reproduce(workers=...)). Reference: the same
-# selection drawn in this process, workers=1; the files must be byte for byte equal.
-_THREE_FIGURES = ["fig06_backlash", "fig11_step_bench", "fig16_models"]
+# Cases and figures run in forked workers (reproduce(workers=...)). Reference: the
+# same selection run in this process, workers=1; metrics and files must be equal.
+_THREE_TASKS = ["fig06_backlash", "fig11_step_bench", "fig16_models"]
 _needs_fork = pytest.mark.skipif(
     rp._worker_count(2, 2) != 2, reason="needs the fork start method and a single thread"
 )
 
 
+def test_tasks_keep_the_cases_of_a_figure_together() -> None:
+    # Reference: the registry's figure -> cases lists (twoinertia.plots.FIGURES).
+    names = list(CASES)
+    tasks = rp._tasks(names, FIGURES)
+    assert sorted(c for t in tasks for c in t.cases) == sorted(names)
+    assert sorted(f.id for t in tasks for f in t.figures) == sorted(f.id for f in FIGURES)
+    for t in tasks:
+        for f in t.figures:
+            assert set(f.cases) <= set(t.cases)
+    (sine,) = [t for t in tasks if "fig14" in {f.id for f in t.figures}]
+    assert set(sine.cases) == {
+        "fig12_sine_nocomp_bench",
+        "fig13_sine_invdz_bench",
+        "fig17_sine_sigmoid_paper_bench",
+        "fig17_sine_sigmoid_tuned_bench",
+    }  # linked by fig12_13, fig14 and fig17_18
+
+
 @_needs_fork
-def test_figures_drawn_in_workers_equal_those_drawn_here(tmp_path: Path) -> None:
-    here = reproduce(tmp_path / "one", only=_THREE_FIGURES, workers=1)
-    there = reproduce(tmp_path / "three", only=_THREE_FIGURES, workers=3)
+def test_workers_give_the_results_and_files_of_one_process(tmp_path: Path) -> None:
+    here = reproduce(tmp_path / "one", only=_THREE_TASKS, workers=1)
+    calls: list[tuple[int, int, str]] = []
+    there = reproduce(
+        tmp_path / "three",
+        only=_THREE_TASKS,
+        workers=3,
+        progress=lambda d, t, msg: calls.append((d, t, msg)),
+    )
     pngs = sorted(p.name for p in (tmp_path / "one").glob("*.png"))
     assert pngs == ["fig06.png", "fig11.png", "fig16.png"]
     for name in pngs:
         assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "three" / name).read_bytes()
     assert here["cases"] == there["cases"]
+    assert here["claims"] == there["claims"]
+    assert list(there["cases"]) == _THREE_TASKS  # in the selection's order
+    assert there["meta"]["processes"] == 3
+    assert [c[0] for c in calls] == list(range(1, 3 + 3 + 2))  # every step reported once
     assert multiprocessing.active_children() == []
 
 
 @_needs_fork
-def test_a_figure_failing_in_a_worker_is_raised_here(tmp_path: Path, monkeypatch) -> None:
-    # The worker fails only after this process has taken its figure (an event,
-    # not a delay), so the failure is the worker's, deterministically.
+def test_a_task_failing_in_a_worker_is_raised_here(tmp_path: Path, monkeypatch) -> None:
+    # The worker fails only after this process has taken its task (an event, not a
+    # delay), so the failure is the worker's, deterministically.
     parent, taken = os.getpid(), multiprocessing.get_context("fork").Event()
-    draw = rp._draw_one
+    run_task = rp._run_task
 
-    def draw_or_fail(figure, results, out):
+    def run_or_fail(task, params, out, report):
         if os.getpid() == parent:
             assert taken.wait(timeout=120)
-            return draw(figure, results, out)
+            return run_task(task, params, out, report)
         taken.set()
-        raise ValueError("broken plot in the worker")
+        raise ValueError("broken case in the worker")
 
-    monkeypatch.setattr(rp, "_draw_one", draw_or_fail)
-    with pytest.raises(RuntimeError, match="(?s)worker process failed.*broken plot in the worker"):
-        reproduce(tmp_path, only=_THREE_FIGURES[:2], workers=2)
+    monkeypatch.setattr(rp, "_run_task", run_or_fail)
+    with pytest.raises(RuntimeError, match="(?s)worker process.*broken case in the worker"):
+        reproduce(tmp_path, only=_THREE_TASKS[:2], workers=2)
+    assert multiprocessing.active_children() == []
+
+
+@_needs_fork
+def test_a_task_failing_here_still_collects_the_workers(tmp_path: Path, monkeypatch) -> None:
+    parent = os.getpid()
+    run_task = rp._run_task
+
+    def fail_here(task, params, out, report):
+        if os.getpid() == parent:
+            raise ValueError("broken case here")
+        return run_task(task, params, out, report)
+
+    monkeypatch.setattr(rp, "_run_task", fail_here)
+    with pytest.raises(ValueError, match="broken case here"):
+        reproduce(tmp_path, only=_THREE_TASKS, workers=2)
     assert multiprocessing.active_children() == []
 
 
@@ -167,19 +211,3 @@ def test_workers_must_be_a_positive_integer(tmp_path: Path) -> None:
         with pytest.raises(ParameterError, match="workers"):
             reproduce(tmp_path / "never", only=["fig16_models"], workers=bad)
     assert not (tmp_path / "never").exists()
-
-
-@_needs_fork
-def test_a_figure_failing_here_still_collects_the_workers(tmp_path: Path, monkeypatch) -> None:
-    parent = os.getpid()
-    draw = rp._draw_one
-
-    def fail_here(figure, results, out):
-        if os.getpid() == parent:
-            raise ValueError("broken plot here")
-        return draw(figure, results, out)
-
-    monkeypatch.setattr(rp, "_draw_one", fail_here)
-    with pytest.raises(ValueError, match="broken plot here"):
-        reproduce(tmp_path, only=_THREE_FIGURES, workers=2)
-    assert multiprocessing.active_children() == []

@@ -29,7 +29,8 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -118,10 +119,10 @@ def reproduce(
     started : callable, optional
         ``started(case)`` when a case starts.
     workers : int, optional
-        Processes drawing the figures, >= 1 (default: the CPUs this process may
-        use, at most one a figure). More than one needs the ``fork`` start
-        method (Linux) and a single-threaded caller; otherwise, and for one
-        figure, they are drawn here. The files are the same either way.
+        Processes running the cases and drawing the figures, >= 1 (default: the
+        CPUs this process may use). More than one needs the ``fork`` start
+        method (Linux) and a single-threaded caller; otherwise all runs here.
+        Results and files are the same either way.
 
     Returns
     -------
@@ -151,8 +152,8 @@ def _collector_paused() -> Iterator[None]:
             gc.enable()
 
 
-def _worker_count(workers: int | None, n_figures: int) -> int:
-    """Processes to draw ``n_figures`` with: 1 unless several can fork safely."""
+def _worker_count(workers: int | None, n_tasks: int) -> int:
+    """Processes to run ``n_tasks`` with: 1 unless several can fork safely."""
     if workers is None:
         workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
     forkable = (
@@ -160,41 +161,105 @@ def _worker_count(workers: int | None, n_figures: int) -> int:
         and "fork" in multiprocessing.get_all_start_methods()
         and threading.active_count() == 1  # fork copies no other thread's locks
     )
-    return max(1, min(workers, n_figures)) if forkable else 1
+    return max(1, min(workers, n_tasks)) if forkable else 1
 
 
-def _draw_all(
-    figures: Sequence[PaperFigure], results: Mapping[str, CaseResult], out: Path, n_proc: int
-) -> list[tuple[Path, float]]:
-    """Draw and write every figure once: ``(path, seconds)`` in the order given.
+@dataclass(frozen=True)
+class _Task:
+    """Cases that only figures of their own link, and those figures: run in one process."""
 
-    With ``n_proc > 1``, ``n_proc - 1`` forked children share the work with this
-    process, each taking the next undrawn figure from a shared counter (the
-    results reach them through the fork, nothing is pickled but the answers).
-    A figure is written atomically by whoever draws it; a failure in a child
-    is raised here with its traceback.
+    cases: tuple[str, ...]
+    figures: tuple[PaperFigure, ...]
+
+
+def _tasks(names: Sequence[str], figures: Sequence[PaperFigure]) -> list[_Task]:
+    """The selected cases grouped by the figures that draw them together, in case order.
+
+    Two cases are in one task when a figure needs both (the connected groups
+    of the case-figure graph), so a task's figures need no other task's results.
     """
+    group = {n: i for i, n in enumerate(names)}
+    for f in figures:  # figures_for: every case of a figure is selected
+        merged = {group[c] for c in f.cases}
+        for n in names:
+            if group[n] in merged:
+                group[n] = group[f.cases[0]]
+    order = list(dict.fromkeys(group[n] for n in names))
+    return [
+        _Task(
+            tuple(n for n in names if group[n] == g),
+            tuple(f for f in figures if group[f.cases[0]] == g),
+        )
+        for g in order
+    ]
+
+
+Report = Callable[[str, str], None]
+"""``report(kind, message)``: kind ``"started"`` (a case, by name) or ``"done"``."""
+
+
+def _run_task(
+    task: _Task, params: PlantParams, out: Path, report: Report
+) -> tuple[dict[str, CaseResult], dict[str, Path]]:
+    """Run the task's cases, then draw and write its figures (each once, atomically)."""
+    from twoinertia.plots import save_png
+
+    results: dict[str, CaseResult] = {}
+    for name in task.cases:
+        report("started", name)
+        t0 = time.perf_counter()
+        results[name] = CASES[name].run(params)
+        report("done", f"case {name} ({time.perf_counter() - t0:.2f} s)")
+    paths = {}
+    for f in task.figures:
+        t0 = time.perf_counter()
+        paths[f.id] = save_png(f.draw(results), out / f"{f.id}.png")
+        report("done", f"figure {paths[f.id].name} ({time.perf_counter() - t0:.2f} s)")
+    return results, paths
+
+
+def _run_all(
+    tasks: Sequence[_Task], params: PlantParams, out: Path, n_proc: int, report: Report
+) -> tuple[dict[str, CaseResult], dict[str, Path]]:
+    """Every task once: here, or shared with ``n_proc - 1`` forked children.
+
+    Each process takes the next task from a shared counter (the largest come
+    first: `twoinertia.scenarios.CASES` lists the identification and design
+    cases first). What the parent has loaded (the modules, the base design,
+    matplotlib and its fonts) the children inherit; each child sends its
+    progress as it goes and, at the end, its results (pickled) and paths.
+    A child's failure is raised here with its traceback.
+    """
+    results: dict[str, CaseResult] = {}
+    paths: dict[str, Path] = {}
     if n_proc == 1:
-        return [_draw_one(f, results, out) for f in figures]
+        for task in tasks:
+            r, p = _run_task(task, params, out, report)
+            results.update(r)
+            paths.update(p)
+        return results, paths
     from twoinertia.plots.style import warm_up
 
-    warm_up()  # inherited by the children
+    base_design(params)  # every closed-loop case's controller: computed once, inherited
+    warm_up()
     ctx = multiprocessing.get_context("fork")
     counter = ctx.Value("i", 0)
 
-    def share() -> dict[int, tuple[Path, float]]:
-        drawn: dict[int, tuple[Path, float]] = {}
+    def share(rep: Report) -> tuple[dict[str, CaseResult], dict[str, Path]]:
+        mine: tuple[dict[str, CaseResult], dict[str, Path]] = ({}, {})
         while True:
             with counter.get_lock():
                 i = counter.value
                 counter.value += 1
-            if i >= len(figures):
-                return drawn
-            drawn[i] = _draw_one(figures[i], results, out)
+            if i >= len(tasks):
+                return mine
+            r, p = _run_task(tasks[i], params, out, rep)
+            mine[0].update(r)
+            mine[1].update(p)
 
     def child(conn: Connection) -> None:
         try:
-            conn.send(("ok", share()))
+            conn.send(("result", share(lambda kind, msg: conn.send((kind, msg)))))
         except BaseException:
             conn.send(("error", traceback.format_exc()))
         finally:
@@ -209,33 +274,41 @@ def _draw_all(
         pipes.append(recv)
         procs.append(proc)
     failures: list[str] = []
-    drawn: dict[int, tuple[Path, float]] = {}
+    answered: set[int] = set()
+
+    def relay(block: bool) -> None:
+        """Pass the children's progress on; collect their answers."""
+        for j, recv in enumerate(pipes):
+            while j not in answered and (block or recv.poll()):
+                try:
+                    kind, msg = recv.recv()
+                except EOFError:
+                    kind, msg = "error", f"exit code {procs[j].exitcode} before answering"
+                if kind in ("started", "done"):
+                    report(kind, msg)
+                    continue
+                answered.add(j)
+                if kind == "result":
+                    results.update(msg[0])
+                    paths.update(msg[1])
+                else:
+                    failures.append(msg)
+
+    def report_here(kind: str, msg: str) -> None:
+        relay(block=False)
+        report(kind, msg)
+
     try:
-        drawn.update(share())
-    finally:  # the children are collected even when this process's own figure failed
-        for recv, proc in zip(pipes, procs, strict=True):
-            try:
-                status, answer = recv.recv()
-            except EOFError:
-                status, answer = "error", f"exit code {proc.exitcode} before answering"
+        r, p = share(report_here)
+        results.update(r)
+        paths.update(p)
+    finally:  # the children are collected even when this process's own task failed
+        relay(block=True)
+        for proc in procs:
             proc.join()
-            if status == "ok":
-                drawn.update(answer)
-            else:
-                failures.append(answer)
     if failures:
-        raise RuntimeError("drawing a figure in a worker process failed:\n" + failures[0])
-    return [drawn[i] for i in range(len(figures))]
-
-
-def _draw_one(
-    figure: PaperFigure, results: Mapping[str, CaseResult], out: Path
-) -> tuple[Path, float]:
-    from twoinertia.plots import save_png
-
-    t0 = time.perf_counter()
-    path = save_png(figure.draw(results), out / f"{figure.id}.png")
-    return path, time.perf_counter() - t0
+        raise RuntimeError("a case or figure failed in a worker process:\n" + failures[0])
+    return results, paths
 
 
 def _reproduce(
@@ -271,24 +344,22 @@ def _reproduce(
         if progress is not None:
             progress(done, total, msg)
 
-    results: dict[str, CaseResult] = {}
-    for name in names:
-        if started is not None:  # a case can take seconds: say so when it starts
-            started(name)
-        t0 = time.perf_counter()
-        results[name] = CASES[name].run(params)
-        tick(f"case {name} ({time.perf_counter() - t0:.2f} s)")
+    def report(kind: str, msg: str) -> None:
+        if kind == "started":
+            if started is not None:  # a case can take seconds: say so when it starts
+                started(msg)
+        else:
+            tick(msg)
+
+    tasks = _tasks(names, selected)
+    n_proc = _worker_count(workers, len(tasks))
+    t_work = time.perf_counter()
+    ran, paths = _run_all(tasks, params, out, n_proc, report)
+    t_work = time.perf_counter() - t_work
+    results = {n: ran[n] for n in names}
     metrics = {n: dict(r.metrics) for n, r in results.items()}
     claims = check_claims(metrics, params)
-    t_fig = time.perf_counter()
-    n_proc = _worker_count(workers, len(selected))
-    drawn = _draw_all(selected, results, out, n_proc)
-    t_fig = time.perf_counter() - t_fig
-    fig_entries = []
-    for k, (f, (path, seconds)) in enumerate(zip(selected, drawn, strict=True), start=1):
-        fig_entries.append((f.caption, path, f.id))
-        phase = f"; {k} figures in {t_fig:.2f} s, {n_proc} process(es)" if k == len(drawn) else ""
-        tick(f"figure {path.name} ({seconds:.2f} s{phase})")
+    fig_entries = [(f.caption, paths[f.id], f.id) for f in selected]
     meta = {
         "package": "twoinertia",
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -296,6 +367,7 @@ def _reproduce(
         "cases run": len(names),
         "claims passed": f"{sum(c['passed'] for c in claims)} of {len(claims)}",
         "runtime_s": round(time.perf_counter() - start, 3),
+        "processes": n_proc,
         "version": __version__,
     }
     loops = loop_reports(results[LOOPS]) if LOOPS in results else {}
@@ -328,5 +400,8 @@ def _reproduce(
         discrepancies=payload["discrepancies"],
         meta=meta,
     )
-    tick("report index.html, metrics.json")
+    tick(
+        f"report index.html, metrics.json (cases and figures: {t_work:.2f} s"
+        f" in {n_proc} process{'es' if n_proc > 1 else ''})"
+    )
     return payload

@@ -322,7 +322,7 @@ def _reproduce_options(p: argparse.ArgumentParser) -> None:
         "--workers",
         type=int,
         metavar="N",
-        help="processes drawing the figures (default: the CPUs available; 1 draws them here)",
+        help="processes running the cases and figures (default: the CPUs available)",
     )
 
 
