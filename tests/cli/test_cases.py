@@ -233,3 +233,27 @@ def test_cold_kernel_cache_is_detected(tmp_path: Path, monkeypatch: pytest.Monke
     assert kernels_cold(tmp_path)
     (tmp_path / "__pycache__" / "engine._run-284.py311.nbi").write_bytes(b"")
     assert not kernels_cold(tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("cold", "given", "expected"),
+    [(True, None, 1), (True, 3, 3), (False, None, None), (False, 2, 2)],
+)
+def test_a_cold_cache_is_compiled_in_one_process(
+    cold, given, expected, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Two processes compiling at once would write numba's cache index over each other.
+    import twoinertia.cli.cases
+    import twoinertia.reproduce
+
+    seen = {}
+
+    def fake(out, **kw):
+        seen.update(kw)
+        return {"claims": [], "cases": {}}
+
+    monkeypatch.setattr(twoinertia.cli.cases, "kernels_cold", lambda: cold)
+    monkeypatch.setattr(twoinertia.reproduce, "reproduce", fake)
+    argv = ["reproduce", "--out", str(tmp_path / "r"), "--only", "fig16_models"]
+    assert main(argv + ([] if given is None else ["--workers", str(given)])) == 0
+    assert seen["workers"] == expected

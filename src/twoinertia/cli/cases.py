@@ -166,8 +166,12 @@ def run_run(args: argparse.Namespace) -> int:
     out = None if args.out is None else output_file(args.out, "--out", ".csv")
     plot = None if args.plot is None else output_file(args.plot, "--plot", ".png")
     case.settings(**overrides)  # checked before the kernels load
+    workers = args.workers
     if kernels_cold():
         progress("compiling kernels (first run only; later runs load them from the cache) ...")
+        # One process compiles: two would compile the same kernels twice and
+        # write numba's per-function cache index over each other.
+        workers = workers or 1
     result = case.run(params, **overrides)
     if out is not None:
         _write_csv(out, result.table())
@@ -230,14 +234,18 @@ def run_reproduce(args: argparse.Namespace) -> int:
     def tick(done: int, total: int, message: str) -> None:
         progress(f"[{done:>2}/{total}] {message}")
 
+    workers = args.workers
     if kernels_cold():
         progress("compiling kernels (first run only; later runs load them from the cache) ...")
+        # One process compiles: two would compile the same kernels twice and
+        # write numba's per-function cache index over each other.
+        workers = workers or 1
 
     def started(name: str) -> None:
         progress(f"        running case {name} ...")
 
     payload = reproduce(
-        out, only=only, params=params, progress=tick, started=started, workers=args.workers
+        out, only=only, params=params, progress=tick, started=started, workers=workers
     )
     claims = payload["claims"]
     failed = [c["id"] for c in claims if not c["passed"]]
@@ -322,7 +330,8 @@ def _reproduce_options(p: argparse.ArgumentParser) -> None:
         "--workers",
         type=int,
         metavar="N",
-        help="processes running the cases and figures (default: the CPUs available)",
+        help="processes running the cases and figures (default: the CPUs available;"
+        " one on the first run, which compiles the kernels)",
     )
 
 
