@@ -166,12 +166,8 @@ def run_run(args: argparse.Namespace) -> int:
     out = None if args.out is None else output_file(args.out, "--out", ".csv")
     plot = None if args.plot is None else output_file(args.plot, "--plot", ".png")
     case.settings(**overrides)  # checked before the kernels load
-    workers = args.workers
     if kernels_cold():
         progress("compiling kernels (first run only; later runs load them from the cache) ...")
-        # One process compiles: two would compile the same kernels twice and
-        # write numba's per-function cache index over each other.
-        workers = workers or 1
     result = case.run(params, **overrides)
     if out is not None:
         _write_csv(out, result.table())
