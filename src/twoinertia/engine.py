@@ -190,7 +190,9 @@ def n_steps(duration: float, dt: float) -> int:
             f"use e.g. duration = {max(n, 1) * dt:g}"
         )
     return limits.check_samples(
-        n, what=f"duration = {duration:g} s at dt = {dt:g} s", hint="give a shorter duration"
+        n,
+        what=lambda: f"duration = {duration:g} s at dt = {dt:g} s",
+        hint="give a shorter duration",
     )
 
 

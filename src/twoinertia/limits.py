@@ -58,7 +58,7 @@ import numbers
 import os
 import sys
 import warnings
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -371,7 +371,11 @@ _UNCHECKED_BYTES = 64 << 20
 
 
 def check_samples(
-    n: int, *, what: str = "run", bytes_per_sample: int = BYTES_PER_SAMPLE, hint: str = ""
+    n: int,
+    *,
+    what: str | Callable[[], str] = "run",
+    bytes_per_sample: int = BYTES_PER_SAMPLE,
+    hint: str = "",
 ) -> int:
     """Return ``n``, or raise before allocating if ``n`` samples do not fit in memory.
 
@@ -379,8 +383,10 @@ def check_samples(
     ----------
     n : int
         Number of samples.
-    what : str
-        What is sized, for the message (e.g. ``"duration = 1e12 s at dt = 5e-4 s"``).
+    what : str or callable
+        What is sized, for the message (e.g. ``"duration = 1e12 s at dt = 5e-4 s"``),
+        or a function returning it, called only for the message (a run's set-up
+        formats no string it does not print).
     bytes_per_sample : int
         Memory per sample [byte] (default `BYTES_PER_SAMPLE`).
     hint : str
@@ -396,8 +402,9 @@ def check_samples(
         return n
     avail = available_memory()
     if need > avail:
+        label = what() if callable(what) else what
         raise ParameterError(
-            f"{what} is {n:.4g} samples, about {_size(need)} of memory, more than the"
+            f"{label} is {n:.4g} samples, about {_size(need)} of memory, more than the"
             f" {_size(avail)} available; {hint or 'shorten the run'}"
         )
     return n
