@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel
 from twoinertia.params import ParameterError, check_finite, check_positive
 
@@ -61,6 +62,43 @@ _UNIFORM_RTOL = 1e-6
 # Slack (fraction of dt) when deciding whether a window ends inside the record, so that
 # a window ending exactly on the last sample is not lost to rounding.
 _EDGE_SLACK = 1e-9
+
+
+_DOCS = {
+    "t": """
+        t : array_like, shape (n,)
+            Uniform sample times [s].
+        """,
+    "y_ref": """
+        y, ref : array_like, shape (n,)
+            Joint-torque response and reference [N m].
+        """,
+    "window_s": """
+        window_s : float, optional
+            Window length after each reversal [s], > 0. Default 0.05 s.
+        """,
+    "band_window": """
+        band_Nm : float
+            Half-width of the band around 0 N m counted as "stuck" [N m], > 0.
+        window_s : float
+            Length of the window examined after each reversal [s], > 0.
+        """,
+    "x": """
+        x : array_like, shape (n,)
+            Signal [N m] (any unit; the result has the same unit).
+        """,
+    "window": """
+        t_start, t_end : float, optional
+            Closed evaluation window [s]; default the whole record.
+        """,
+    "raises_window": """
+        Raises
+        ------
+        ParameterError
+            Invalid traces, or a window holding no sample.
+        """,
+}
+"""Docstring fragments shared by the metrics (`twoinertia._docs.fill_doc`)."""
 
 
 # --------------------------------------------------------------------------- kernels
@@ -323,6 +361,26 @@ def _window(
     return i0, i1
 
 
+def _windowed(
+    t: Any, t_start: float | None, t_end: float | None, min_samples: int, **signals: Any
+) -> tuple[FloatArray, int, int, list[FloatArray]]:
+    """Checked traces (`_traces`) and the samples ``i0 <= k < i1`` of their window (`_window`)."""
+    tt, _, arrays = _traces(t, **signals)
+    i0, i1 = _window(tt, t_start, t_end, min_samples)
+    return tt, i0, i1, arrays
+
+
+def _per_reversal(
+    kernel: Any, t: FloatArray, ref: FloatArray, signals: tuple[Any, ...], args: tuple[Any, ...]
+) -> FloatArray:
+    """``kernel(t, *signals, revs, m, *args, out)`` over the ``m`` reversals of ``ref``; ``out``."""
+    revs = _reversals(t, ref)
+    out = np.empty(revs.size)
+    kernel(t, *signals, revs, revs.size, *args, out)
+    return out
+
+
+@fill_doc(_DOCS)
 def rms_error(
     t: Any, y: Any, ref: Any, t_start: float | None = None, t_end: float | None = None
 ) -> float:
@@ -330,12 +388,10 @@ def rms_error(
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
+    {{t}}
     y, ref : array_like, shape (n,)
         Response and reference [N m] (any unit; the result has the same unit).
-    t_start, t_end : float, optional
-        Closed evaluation window [s]; default the whole record.
+    {{window}}
 
     Returns
     -------
@@ -356,18 +412,17 @@ def rms_error(
     with the integral by the trapezoidal rule. For a sine of amplitude ``A`` over a
     whole number of periods this is exactly ``A / sqrt(2)`` on any uniform grid.
     """
-    tt, _, (yy, rr) = _traces(t, y=y, ref=ref)
-    i0, i1 = _window(tt, t_start, t_end, min_samples=2)
+    tt, i0, i1, (yy, rr) = _windowed(t, t_start, t_end, 2, y=y, ref=ref)
     return float(rms_span(tt, yy - rr, i0, i1))
 
 
+@fill_doc(_DOCS)
 def rms_after(t: Any, err: Any, t_start: float, t_end: float | None = None) -> float:
     """RMS of an error trace from ``t_start`` on, e.g. after a load-side disturbance.
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
+    {{t}}
     err : array_like, shape (n,)
         Error trace [N m], e.g. ``T_s - T_s_ref`` or ``T_L - T_L_ref``.
     t_start : float
@@ -380,11 +435,11 @@ def rms_after(t: Any, err: Any, t_start: float, t_end: float | None = None) -> f
     float
         RMS of ``err`` over ``[t_start, t_end]`` [N m], as in :func:`rms_error`.
     """
-    tt, _, (ee,) = _traces(t, err=err)
-    i0, i1 = _window(tt, check_finite("t_start", t_start), t_end, min_samples=2)
+    tt, i0, i1, (ee,) = _windowed(t, check_finite("t_start", t_start), t_end, 2, err=err)
     return float(rms_span(tt, ee, i0, i1))
 
 
+@fill_doc(_DOCS)
 def rms_estimation_error(
     t: Any,
     estimate: Any,
@@ -396,20 +451,17 @@ def rms_estimation_error(
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
+    {{t}}
     estimate, measured : array_like, shape (n,)
         Estimated torque (``T_s_hat``) and measured torque [N m].
-    t_start, t_end : float, optional
-        Closed evaluation window [s]; default the whole record.
+    {{window}}
 
     Returns
     -------
     float
         RMS of ``estimate - measured`` [N m], as in :func:`rms_error`.
     """
-    tt, _, (ee, mm) = _traces(t, estimate=estimate, measured=measured)
-    i0, i1 = _window(tt, t_start, t_end, min_samples=2)
+    tt, i0, i1, (ee, mm) = _windowed(t, t_start, t_end, 2, estimate=estimate, measured=measured)
     return float(rms_span(tt, ee - mm, i0, i1))
 
 
@@ -418,13 +470,13 @@ def _reversals(t: FloatArray, ref: FloatArray) -> FloatArray:
     return out[: reversals_into(t, ref, out)]
 
 
+@fill_doc(_DOCS)
 def reversal_times(t: Any, ref: Any) -> FloatArray:
     """Times at which the torque reference reverses, i.e. crosses zero.
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
+    {{t}}
     ref : array_like, shape (n,)
         Joint-torque reference [N m]. Use the noise-free reference, not a measured
         torque: every sign change counts, there is no hysteresis.
@@ -450,6 +502,7 @@ def reversal_times(t: Any, ref: Any) -> FloatArray:
     return _reversals(tt, rr)
 
 
+@fill_doc(_DOCS)
 def max_error_after_reversal_per_reversal(
     t: Any, y: Any, ref: Any, window_s: float = 0.05
 ) -> FloatArray:
@@ -457,12 +510,9 @@ def max_error_after_reversal_per_reversal(
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
-    y, ref : array_like, shape (n,)
-        Joint-torque response and reference [N m].
-    window_s : float, optional
-        Window length after each reversal [s], > 0. Default 0.05 s.
+    {{t}}
+    {{y_ref}}
+    {{window_s}}
 
     Returns
     -------
@@ -474,12 +524,10 @@ def max_error_after_reversal_per_reversal(
     """
     tt, _, (yy, rr) = _traces(t, y=y, ref=ref)
     w = check_positive("window_s", window_s, "s")
-    revs = _reversals(tt, rr)
-    out = np.empty(revs.size)
-    peaks_in_windows(tt, yy - rr, revs, revs.size, 0.0, w, out)
-    return out
+    return _per_reversal(peaks_in_windows, tt, rr, (yy - rr,), (0.0, w))
 
 
+@fill_doc(_DOCS)
 def max_error_after_reversal(t: Any, y: Any, ref: Any, window_s: float = 0.05) -> float:
     """Largest tracking error after any reversal [N m].
 
@@ -490,12 +538,9 @@ def max_error_after_reversal(t: Any, y: Any, ref: Any, window_s: float = 0.05) -
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
-    y, ref : array_like, shape (n,)
-        Joint-torque response and reference [N m].
-    window_s : float, optional
-        Window length after each reversal [s], > 0.
+    {{t}}
+    {{y_ref}}
+    {{window_s}}
 
     Returns
     -------
@@ -505,6 +550,7 @@ def max_error_after_reversal(t: Any, y: Any, ref: Any, window_s: float = 0.05) -
     return float(finite_max(per, per.size))
 
 
+@fill_doc(_DOCS)
 def stuck_time_per_reversal(
     t: Any, y: Any, ref: Any, band_Nm: float, window_s: float
 ) -> FloatArray:
@@ -512,14 +558,9 @@ def stuck_time_per_reversal(
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
-    y, ref : array_like, shape (n,)
-        Joint-torque response and reference [N m].
-    band_Nm : float
-        Half-width of the band around 0 N m counted as "stuck" [N m], > 0.
-    window_s : float
-        Length of the window examined after each reversal [s], > 0.
+    {{t}}
+    {{y_ref}}
+    {{band_window}}
 
     Returns
     -------
@@ -545,12 +586,10 @@ def stuck_time_per_reversal(
     tt, _, (yy, rr) = _traces(t, y=y, ref=ref)
     b = check_positive("band_Nm", band_Nm, "N m")
     w = check_positive("window_s", window_s, "s")
-    revs = _reversals(tt, rr)
-    out = np.empty(revs.size)
-    stuck_in_windows(tt, yy, rr, revs, revs.size, b, w, out)
-    return out
+    return _per_reversal(stuck_in_windows, tt, rr, (yy, rr), (b, w))
 
 
+@fill_doc(_DOCS)
 def stuck_time(t: Any, y: Any, ref: Any, band_Nm: float, window_s: float) -> float:
     """Mean stuck time over reversals [s].
 
@@ -559,14 +598,9 @@ def stuck_time(t: Any, y: Any, ref: Any, band_Nm: float, window_s: float) -> flo
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
-    y, ref : array_like, shape (n,)
-        Joint-torque response and reference [N m].
-    band_Nm : float
-        Half-width of the band around 0 N m counted as stuck [N m], > 0.
-    window_s : float
-        Window examined after each reversal [s], > 0.
+    {{t}}
+    {{y_ref}}
+    {{band_window}}
 
     Returns
     -------
@@ -576,40 +610,34 @@ def stuck_time(t: Any, y: Any, ref: Any, band_Nm: float, window_s: float) -> flo
     return float(finite_mean(per, per.size))
 
 
+@fill_doc(_DOCS)
 def peak_abs(t: Any, x: Any, t_start: float | None = None, t_end: float | None = None) -> float:
     """Peak absolute value of a signal, e.g. the peak motor torque [N m].
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
-    x : array_like, shape (n,)
-        Signal [N m] (any unit; the result has the same unit).
-    t_start, t_end : float, optional
-        Closed window [s]; default the whole record.
+    {{t}}
+    {{x}}
+    {{window}}
 
     Returns
     -------
     float
         ``max |x|`` over the samples in the window.
 
-    Raises
-    ------
-    ParameterError
-        Invalid traces, or a window holding no sample.
+    {{raises_window}}
     """
-    tt, _, (xx,) = _traces(t, x=x)
-    i0, i1 = _window(tt, t_start, t_end, min_samples=1)
+    tt, i0, i1, (xx,) = _windowed(t, t_start, t_end, 1, x=x)
     return float(peak_span(xx, i0, i1))
 
 
+@fill_doc(_DOCS)
 def peak_abs_around_reversals(t: Any, x: Any, ref: Any, half_window_s: float) -> FloatArray:
     """Peak absolute value of a signal around each reversal of the reference.
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
+    {{t}}
     x : array_like, shape (n,)
         Signal, e.g. the motor torque [N m].
     ref : array_like, shape (n,)
@@ -628,12 +656,10 @@ def peak_abs_around_reversals(t: Any, x: Any, ref: Any, half_window_s: float) ->
     """
     tt, _, (xx, rr) = _traces(t, x=x, ref=ref)
     h = check_positive("half_window_s", half_window_s, "s")
-    revs = _reversals(tt, rr)
-    out = np.empty(revs.size)
-    peaks_in_windows(tt, xx, revs, revs.size, h, h, out)
-    return out
+    return _per_reversal(peaks_in_windows, tt, rr, (xx,), (h, h))
 
 
+@fill_doc(_DOCS)
 def step_metrics(
     t: Any,
     y: Any,
@@ -648,8 +674,7 @@ def step_metrics(
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
+    {{t}}
     y : array_like, shape (n,)
         Response [N m].
     t_step : float
@@ -726,28 +751,22 @@ def step_metrics(
     }
 
 
+@fill_doc(_DOCS)
 def mean_over(t: Any, x: Any, t_start: float | None = None, t_end: float | None = None) -> float:
     """Mean of the samples of a signal in a window, e.g. its final value [N m].
 
     Parameters
     ----------
-    t : array_like, shape (n,)
-        Uniform sample times [s].
-    x : array_like, shape (n,)
-        Signal (any unit; the result has the same unit).
-    t_start, t_end : float, optional
-        Closed window [s]; default the whole record.
+    {{t}}
+    {{x}}
+    {{window}}
 
     Returns
     -------
     float
         The arithmetic mean of the samples in the window (not time-weighted).
 
-    Raises
-    ------
-    ParameterError
-        Invalid traces, or a window holding no sample.
+    {{raises_window}}
     """
-    tt, _, (xx,) = _traces(t, x=x)
-    i0, i1 = _window(tt, t_start, t_end, min_samples=1)
+    tt, i0, i1, (xx,) = _windowed(t, t_start, t_end, 1, x=x)
     return float(mean_span(xx, i0, i1))
