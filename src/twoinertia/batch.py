@@ -365,87 +365,99 @@ def _copy(dst, src):
         dst[k] = src[k]
 
 
+class _Shared(NamedTuple):
+    """Inputs of `_batch` common to every run of a batch."""
+
+    shapes: np.ndarray  # the distinct reference / disturbance shapes, one row each
+    servo_coef: np.ndarray
+    servo_s0: np.ndarray
+    use_servo: bool
+    theta_ref: np.ndarray
+    s0: np.ndarray  # fresh controller state
+    ss0: np.ndarray  # fresh sensor state
+    t: np.ndarray
+    kind: int  # index into `_KINDS`
+    p: np.ndarray  # metric parameters (`MetricSpec.array`)
+    keep: bool  # one log per run (else one reused log)
+
+
+class _Block(NamedTuple):
+    """Per-run inputs of one block of runs (row ``i`` for run ``i``)."""
+
+    tabs: np.ndarray
+    x0s: np.ndarray
+    scs: np.ndarray
+    coefs: np.ndarray
+    delays: np.ndarray
+    ref_idx: np.ndarray  # row of `_Shared.shapes`
+    ref_scale: np.ndarray
+    dl_idx: np.ndarray  # row of `_Shared.shapes`, -1 for none
+    dl_scale: np.ndarray
+    noise: np.ndarray  # the block's distinct motor-torque noise rows
+    noise_idx: np.ndarray  # row of ``noise``, -1 for none
+
+
+class _Scratch(NamedTuple):
+    """Work arrays of one run, reused by every run of every block (kernels never allocate)."""
+
+    xs: np.ndarray
+    ss: np.ndarray
+    y: np.ndarray
+    s: np.ndarray
+    servo_state: np.ndarray
+    ref: np.ndarray
+    T_Lm: np.ndarray
+    d_L: np.ndarray
+    T_add: np.ndarray
+    e: np.ndarray
+    revs: np.ndarray
+    per: np.ndarray
+    tmp: np.ndarray
+    no_fault: np.ndarray
+    fault_state: np.ndarray
+    xm: np.ndarray
+
+
 @kernel
-def _batch(
-    tabs,
-    x0s,
-    scs,
-    coefs,
-    delays,
-    shapes,
-    ref_idx,
-    ref_scale,
-    dl_idx,
-    dl_scale,
-    noise,
-    noise_idx,
-    servo_coef,
-    servo_s0,
-    use_servo,
-    theta_ref,
-    s0,
-    ss0,
-    t,
-    kind,
-    p,
-    keep,
-    logs,
-    extras,
-    xs,
-    ss,
-    y,
-    s,
-    ref,
-    T_Lm,
-    d_L,
-    T_add,
-    servo_state,
-    e,
-    revs,
-    per,
-    tmp,
-    no_fault,
-    fault_state,
-    xm,
-    status,
-    step,
-    events,
-    out,
-):
-    """Every run of a block through `twoinertia.engine._run`, then its metrics."""
-    n = t.shape[0]
-    for i in range(tabs.shape[0]):
-        _copy(xs, x0s[i])
-        _copy(ss, ss0)
-        _copy(s, s0)
-        _copy(servo_state, servo_s0)
-        _fill(ref[0], shapes, ref_idx[i], ref_scale[i])
-        _fill(d_L, shapes, dl_idx[i], dl_scale[i])
-        _fill(T_add, noise, noise_idx[i], 1.0)
-        li = i if keep else 0
+def _batch(c, b, w, logs, extras, status, step, events, out):
+    """Every run of a block through `twoinertia.engine._run`, then its metrics.
+
+    ``c`` the `_Shared` inputs, ``b`` the `_Block`, ``w`` the `_Scratch`; the
+    outputs are rows of `run_batch`'s arrays.
+    """
+    n = c.t.shape[0]
+    for i in range(b.tabs.shape[0]):
+        _copy(w.xs, b.x0s[i])
+        _copy(w.ss, c.ss0)
+        _copy(w.s, c.s0)
+        _copy(w.servo_state, c.servo_s0)
+        _fill(w.ref[0], c.shapes, b.ref_idx[i], b.ref_scale[i])
+        _fill(w.d_L, c.shapes, b.dl_idx[i], b.dl_scale[i])
+        _fill(w.T_add, b.noise, b.noise_idx[i], 1.0)
+        li = i if c.keep else 0
         log = logs[li]
         st, k, ev = _run(
             FIG7,
-            tabs[i],
-            xs,
-            scs[i],
-            ss,
-            y,
-            coefs[i],
-            s,
-            ref,
-            T_Lm,
-            d_L,
-            T_add,
-            servo_coef,
-            servo_state,
-            use_servo,
-            theta_ref,
-            delays[i],
+            b.tabs[i],
+            w.xs,
+            b.scs[i],
+            w.ss,
+            w.y,
+            b.coefs[i],
+            w.s,
+            w.ref,
+            w.T_Lm,
+            w.d_L,
+            w.T_add,
+            c.servo_coef,
+            w.servo_state,
+            c.use_servo,
+            c.theta_ref,
+            b.delays[i],
             1.0,
-            no_fault,
-            fault_state,
-            xm,
+            w.no_fault,
+            w.fault_state,
+            w.xm,
             log,
             extras[li],
         )
@@ -459,7 +471,7 @@ def _batch(
         if st == 0:
             T_s = log[4]
             for j in range(n):
-                if abs(T_s[j]) > p[_P_DIV]:
+                if abs(T_s[j]) > c.p[_P_DIV]:
                     st = DIVERGED
                     k = j
                     break
@@ -468,7 +480,9 @@ def _batch(
         events[i] = ev
         row = out[i]
         if st == 0:
-            _metrics(kind, p, t, log, ref[0], ref_scale[i], e, revs, per, tmp, row)
+            _metrics(
+                c.kind, c.p, c.t, log, w.ref[0], b.ref_scale[i], w.e, w.revs, w.per, w.tmp, row
+            )
         else:
             for j in range(row.shape[0]):
                 row[j] = math.nan
@@ -510,6 +524,53 @@ def _validate(runs: Sequence[Run], dt: float, n: int) -> dict[int, np.ndarray]:
         if r.d_L is not None:
             _check_signal(f"runs[{i}].d_L", r.d_L, n, shapes)
     return shapes
+
+
+def _block(
+    part: Sequence[Run],
+    dt: float,
+    n: int,
+    bench: BenchConfig | None,
+    shape_row: dict[int, int],
+) -> _Block:
+    """The stacked per-run tables of one block of runs (cached tables looked up)."""
+    B = len(part)
+    ideal_sc = SensorConfig().coefficients(dt)
+    b = _Block(
+        tabs=np.empty((B, *plant_table(part[0].plant, dt).shape)),
+        x0s=np.empty((B, initial_state(part[0].plant).size)),
+        scs=np.empty((B, ideal_sc.size)),
+        coefs=np.empty((B, part[0].design.coef.size)),
+        delays=np.empty(B, dtype=np.bool_),
+        ref_idx=np.empty(B, dtype=np.int64),
+        ref_scale=np.empty(B),
+        dl_idx=np.full(B, -1, dtype=np.int64),
+        dl_scale=np.zeros(B),
+        noise=np.zeros((1, n)),
+        noise_idx=np.full(B, -1, dtype=np.int64),
+    )
+    noise_rows: list[np.ndarray] = []
+    for j, r in enumerate(part):
+        b.tabs[j] = plant_table(r.plant, dt)
+        b.x0s[j] = initial_state(r.plant)
+        if bench is not None:
+            br = bench_run(r.design, bench, r.seed, n)
+            b.coefs[j] = br.design.coef
+            b.scs[j] = br.sensors.coefficients(dt)
+            b.delays[j] = br.delay
+            if br.T_M_noise is not None:
+                b.noise_idx[j] = len(noise_rows)
+                noise_rows.append(br.T_M_noise)
+        else:
+            b.coefs[j] = r.design.coef
+            b.scs[j] = ideal_sc
+            b.delays[j] = r.design.delay
+        b.ref_idx[j] = shape_row[id(r.T_ref.shape)]
+        b.ref_scale[j] = r.T_ref.scale
+        if r.d_L is not None:
+            b.dl_idx[j] = shape_row[id(r.d_L.shape)]
+            b.dl_scale[j] = r.d_L.scale
+    return b._replace(noise=np.stack(noise_rows)) if noise_rows else b
 
 
 def run_batch(
@@ -582,7 +643,6 @@ def run_batch(
         theta_ref = input_array("theta_L_ref", servo.theta_L_ref, n, dt)
     else:
         servo_coef, servo_s0, theta_ref = np.zeros(PID.N_COEF), np.zeros(4), np.zeros(n)
-    ideal_sc = SensorConfig().coefficients(dt)
     s0 = ControllerDesign.initial_state()
     ss0 = SensorConfig.initial_state()
     p = metrics.array()
@@ -595,88 +655,36 @@ def run_batch(
     n_log = N if keep_traces else 1
     logs = np.empty((n_log, N_LOG, n))
     extras = np.empty((n_log, len(EXTRA), n))
-    # Scratch of one run, reused by every run of every block.
-    xs = np.empty_like(initial_state(runs[0].plant))
-    ss, y, s, servo_state = np.empty_like(ss0), np.empty(4), np.empty_like(s0), servo_s0.copy()
-    ref, T_Lm, d_L, T_add = np.empty((1, n)), np.zeros(n), np.empty(n), np.empty(n)
-    e, revs, per, tmp = np.empty(n), np.empty(n), np.empty(n), np.empty(4)
+    c = _Shared(
+        shapes, servo_coef, servo_s0, servo is not None, theta_ref, s0, ss0, t, kind, p, keep_traces
+    )
+    w = _Scratch(
+        xs=np.empty_like(initial_state(runs[0].plant)),
+        ss=np.empty_like(ss0),
+        y=np.empty(4),
+        s=np.empty_like(s0),
+        servo_state=servo_s0.copy(),
+        ref=np.empty((1, n)),
+        T_Lm=np.zeros(n),
+        d_L=np.empty(n),
+        T_add=np.empty(n),
+        e=np.empty(n),
+        revs=np.empty(n),
+        per=np.empty(n),
+        tmp=np.empty(4),
+        no_fault=np.zeros(FAULT_N_COEF),
+        fault_state=np.zeros(FAULT_N_STATE),
+        xm=np.empty(4),
+    )
     for b0 in range(0, N, block):
         part = runs[b0 : b0 + block]
-        B = len(part)
-        tabs = np.empty((B, *plant_table(part[0].plant, dt).shape))
-        x0s = np.empty((B, xs.size))
-        scs = np.empty((B, ideal_sc.size))
-        coefs = np.empty((B, part[0].design.coef.size))
-        delays = np.empty(B, dtype=np.bool_)
-        ref_idx = np.empty(B, dtype=np.int64)
-        ref_scale = np.empty(B)
-        dl_idx = np.full(B, -1, dtype=np.int64)
-        dl_scale = np.zeros(B)
-        noise_rows: list[np.ndarray] = []
-        noise_idx = np.full(B, -1, dtype=np.int64)
-        for j, r in enumerate(part):
-            tabs[j] = plant_table(r.plant, dt)
-            x0s[j] = initial_state(r.plant)
-            if bench is not None:
-                br = bench_run(r.design, bench, r.seed, n)
-                coefs[j] = br.design.coef
-                scs[j] = br.sensors.coefficients(dt)
-                delays[j] = br.delay
-                if br.T_M_noise is not None:
-                    noise_idx[j] = len(noise_rows)
-                    noise_rows.append(br.T_M_noise)
-            else:
-                coefs[j] = r.design.coef
-                scs[j] = ideal_sc
-                delays[j] = r.design.delay
-            ref_idx[j] = shape_row[id(r.T_ref.shape)]
-            ref_scale[j] = r.T_ref.scale
-            if r.d_L is not None:
-                dl_idx[j] = shape_row[id(r.d_L.shape)]
-                dl_scale[j] = r.d_L.scale
-        noise = np.stack(noise_rows) if noise_rows else np.zeros((1, n))
-        sl = slice(b0, b0 + B)
+        sl = slice(b0, b0 + len(part))
         _batch(
-            tabs,
-            x0s,
-            scs,
-            coefs,
-            delays,
-            shapes,
-            ref_idx,
-            ref_scale,
-            dl_idx,
-            dl_scale,
-            noise,
-            noise_idx,
-            servo_coef,
-            servo_s0,
-            servo is not None,
-            theta_ref,
-            s0,
-            ss0,
-            t,
-            kind,
-            p,
-            keep_traces,
+            c,
+            _block(part, dt, n, bench, shape_row),
+            w,
             logs[sl] if keep_traces else logs,
             extras[sl] if keep_traces else extras,
-            xs,
-            ss,
-            y,
-            s,
-            ref,
-            T_Lm,
-            d_L,
-            T_add,
-            servo_state,
-            e,
-            revs,
-            per,
-            tmp,
-            np.zeros(FAULT_N_COEF),
-            np.zeros(FAULT_N_STATE),
-            np.empty(4),
             status[sl],
             step[sl],
             events[sl],
