@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from twoinertia import limits
+from twoinertia._docs import fill_doc
 from twoinertia._files import atomic_write
 from twoinertia.errors import ParameterError
 from twoinertia.units import split_quantity, to_unit
@@ -68,15 +69,25 @@ def _as_float(name: str, value: Any) -> float:
         raise ParameterError(f"{name} must be finite, got an integer of {bits} bits") from None
 
 
+_NAME_VALUE = "name : str\n    The field named in the error.\nvalue : Any\n    The value."
+_DOCS = {
+    "name_value": _NAME_VALUE,
+    "check": (
+        f"Parameters\n----------\n{_NAME_VALUE}\n"
+        "unit : str\n    Its unit, for the message.\n\n"
+        "Returns\n-------\nfloat"
+    ),
+}
+"""Documentation the checks share (`twoinertia._docs.fill_doc`)."""
+
+
+@fill_doc(_DOCS)
 def check_finite(name: str, value: Any) -> float:
     """Return ``value`` as float, or raise naming ``name`` if it is not a finite real.
 
     Parameters
     ----------
-    name : str
-        The field named in the error.
-    value : Any
-        The value.
+    {{name_value}}
 
     Returns
     -------
@@ -88,52 +99,33 @@ def check_finite(name: str, value: Any) -> float:
     return v
 
 
+def _check_from_zero(name: str, value: Any, unit: str, strict: bool) -> float:
+    """`check_finite`, then ``value > 0`` (``strict``) or ``value >= 0``."""
+    v = check_finite(name, value)
+    if not (v > 0.0 if strict else v >= 0.0):
+        op, interval = ("> 0", "(0, inf)") if strict else (">= 0", "[0, inf)")
+        raise ParameterError(
+            f"{name} must be {op} {unit}".rstrip() + f" (allowed range {interval}), got {v!r}"
+        )
+    return v
+
+
+@fill_doc(_DOCS)
 def check_positive(name: str, value: Any, unit: str = "") -> float:
     """Return ``value`` as float, or raise naming ``name`` unless 0 < value < inf.
 
-    Parameters
-    ----------
-    name : str
-        The field named in the error.
-    value : Any
-        The value.
-    unit : str
-        Its unit, for the message.
-
-    Returns
-    -------
-    float
+    {{check}}
     """
-    v = check_finite(name, value)
-    if not v > 0.0:
-        raise ParameterError(
-            f"{name} must be > 0 {unit}".rstrip() + f" (allowed range (0, inf)), got {v!r}"
-        )
-    return v
+    return _check_from_zero(name, value, unit, strict=True)
 
 
+@fill_doc(_DOCS)
 def check_nonnegative(name: str, value: Any, unit: str = "") -> float:
     """Return ``value`` as float, or raise naming ``name`` unless 0 <= value < inf.
 
-    Parameters
-    ----------
-    name : str
-        The field named in the error.
-    value : Any
-        The value.
-    unit : str
-        Its unit, for the message.
-
-    Returns
-    -------
-    float
+    {{check}}
     """
-    v = check_finite(name, value)
-    if not v >= 0.0:
-        raise ParameterError(
-            f"{name} must be >= 0 {unit}".rstrip() + f" (allowed range [0, inf)), got {v!r}"
-        )
-    return v
+    return _check_from_zero(name, value, unit, strict=False)
 
 
 # field -> (SI unit, {accepted unit spelling: factor to SI}, positive-only?)
