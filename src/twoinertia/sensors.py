@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel, kernel_inline
 from twoinertia.blocks import PseudoDifferential, tf2_step
 from twoinertia.discretize import to_control
@@ -47,6 +48,13 @@ __all__ = [
     "quantize_angles",
     "sense",
 ]
+
+_DT_PARAM = "Parameters\n----------\ndt : float\n    Sampling period [s]."
+_DOCS = {
+    "dt_param": _DT_PARAM,
+    "dt_array": _DT_PARAM + "\n\nReturns\n-------\nnumpy.ndarray",
+}
+"""Docstring sections the sampled-coefficient methods share (`twoinertia._docs.fill_doc`)."""
 
 DEFAULT_VELOCITY_CUTOFF_HZ = 500.0
 """Cutoff of the pseudo-differential velocity estimator [Hz] (the bench's and the
@@ -132,17 +140,11 @@ class VelocityEstimator:
             self, "cutoff_Hz", check_positive("velocity_cutoff_Hz", self.cutoff_Hz, "Hz")
         )
 
+    @fill_doc(_DOCS)
     def angle_coefficients(self, dt: float) -> np.ndarray:
         """``[b0, b1, b2, a1, a2]`` of ``H(z)``, angle -> velocity (zeros when ideal).
 
-        Parameters
-        ----------
-        dt : float
-            Sampling period [s].
-
-        Returns
-        -------
-        numpy.ndarray
+        {{dt_array}}
         """
         dt = check_positive("dt", dt, "s")
         if self.method == "pseudo":
@@ -156,31 +158,23 @@ class VelocityEstimator:
             return np.array([1.0 / dt, -1.0 / dt, 0.0, 0.0, 0.0])
         return np.zeros(5)
 
+    @fill_doc(_DOCS)
     def coefficients(self, dt: float) -> np.ndarray:
         """``[b0, b1, b2, a1, a2]`` of ``G(z) = H(z)/(1 - z^-1)``, increment -> velocity.
 
         ``H`` is a differentiator (``b0 + b1 + b2 = 0``), so
         ``b0 + b1 z^-1 + b2 z^-2 = (1 - z^-1)(b0 - b2 z^-1)``.
 
-        Parameters
-        ----------
-        dt : float
-            Sampling period [s].
-
-        Returns
-        -------
-        numpy.ndarray
+        {{dt_array}}
         """
         h = self.angle_coefficients(dt)
         return np.array([h[0], -h[2], 0.0, h[3], h[4]])
 
+    @fill_doc(_DOCS)
     def to_control(self, dt: float) -> control.TransferFunction:
         """The estimator ``theta -> omega_hat`` as a discrete transfer function (not 'ideal').
 
-        Parameters
-        ----------
-        dt : float
-            Sampling period [s].
+        {{dt_param}}
 
         Returns
         -------
@@ -231,17 +225,11 @@ class SensorConfig:
         """True when the controller sees the true state."""
         return self.encoder_bits is None and self.velocity == "ideal"
 
+    @fill_doc(_DOCS)
     def coefficients(self, dt: float) -> np.ndarray:
         """Coefficient array of the compiled `sense` kernel (read-only).
 
-        Parameters
-        ----------
-        dt : float
-            Sampling period [s].
-
-        Returns
-        -------
-        numpy.ndarray
+        {{dt_array}}
         """
         return _coefficients(self, float(dt))
 
