@@ -273,7 +273,7 @@ scalars = [(c.dead_zone_scalar, (0.1, 0.05)), (c.inverse_dead_zone_scalar, (0.1,
 for k, args in scalars:
     k(*args)
 kernels = [k for k, _ in scalars] + [c.sigmoid_x1_scalar, c.tangent_intercept_scalar,
-           c._dead_zone_loop, c._inverse_dead_zone_loop, c._sigmoid_loop, c._smoothed_inverse_loop]
+           c._dead_zone_loop, c._compensate_loop, c._sigmoid_loop]
 print(min(sum(k.stats.cache_hits.values()) for k in kernels))
 """
 

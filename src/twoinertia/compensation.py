@@ -32,6 +32,7 @@ suite:
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -40,6 +41,7 @@ from typing import ClassVar
 import numba
 import numpy as np
 
+from twoinertia._docs import fill_doc
 from twoinertia.errors import ParameterError
 from twoinertia.params import check_nonnegative, check_positive
 
@@ -59,6 +61,24 @@ __all__ = [
     "tangent_intercept",
     "tune_K_sig",
 ]
+
+_DOCS = {
+    "x": """
+        x : float or numpy.ndarray
+            Input [rad].
+        """,
+    "K_sig_a": """
+        K_sig : float
+            Total gain [rad], > 0.
+        a : float
+            Steepness [1/rad], > 0; ``K_sig a > 4``.
+        """,
+}
+_DOCS["x_array"] = (
+    f"Parameters\n----------\n{inspect.cleandoc(_DOCS['x'])}\n\n"
+    "Returns\n-------\nfloat or numpy.ndarray"
+)
+"""Docstring fragments shared by this module (`twoinertia._docs.fill_doc`)."""
 
 COMP_NONE = 0
 """No compensation: the identity."""
@@ -164,10 +184,10 @@ def _dead_zone_loop(x: np.ndarray, eps: float) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _inverse_dead_zone_loop(x: np.ndarray, eps: float) -> np.ndarray:
+def _compensate_loop(x: np.ndarray, code: int, eps: float, K_sig: float, a: float) -> np.ndarray:
     out = np.empty_like(x)
     for i in range(x.size):
-        out[i] = inverse_dead_zone_scalar(x[i], eps)
+        out[i] = compensate_scalar(code, x[i], eps, K_sig, a)
     return out
 
 
@@ -179,20 +199,12 @@ def _sigmoid_loop(x: np.ndarray, K_sig: float, a: float) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True)
-def _smoothed_inverse_loop(x: np.ndarray, K_sig: float, a: float) -> np.ndarray:
-    out = np.empty_like(x)
-    for i in range(x.size):
-        out[i] = smoothed_inverse_scalar(x[i], K_sig, a)
-    return out
-
-
 # --------------------------------------------------------------------------- public API
 
 ArrayLike = float | np.ndarray
 
 
-def _apply(loop: Callable[..., np.ndarray], x: ArrayLike, *params: float) -> ArrayLike:
+def _apply(loop: Callable[..., np.ndarray], x: ArrayLike, *params: float | int) -> ArrayLike:
     """Run a compiled loop over ``x`` (float or array); return a float or an array of its shape."""
     arr = np.asarray(x, dtype=np.float64)
     out = loop(np.ascontiguousarray(arr).reshape(-1), *params).reshape(arr.shape)
@@ -229,13 +241,13 @@ def dead_zone(x: ArrayLike, eps: float) -> ArrayLike:
     return _apply(_dead_zone_loop, x, check_nonnegative("eps", eps, "rad"))
 
 
+@fill_doc(_DOCS)
 def inverse_dead_zone(x: ArrayLike, eps: float) -> ArrayLike:
     """Inverse dead zone ``x + eps sign(x)`` (Section III-B), 0 at 0.
 
     Parameters
     ----------
-    x : float or numpy.ndarray
-        Input [rad].
+    {{x}}
     eps : float
         Dead-zone half-width [rad], >= 0.
 
@@ -244,16 +256,17 @@ def inverse_dead_zone(x: ArrayLike, eps: float) -> ArrayLike:
     float or numpy.ndarray
         Same shape as ``x``; ``dead_zone(inverse_dead_zone(x, eps), eps) == x``.
     """
-    return _apply(_inverse_dead_zone_loop, x, check_nonnegative("eps", eps, "rad"))
+    eps = check_nonnegative("eps", eps, "rad")
+    return _apply(_compensate_loop, x, COMP_INVERSE_DEAD_ZONE, eps, 1.0, 1.0)
 
 
+@fill_doc(_DOCS)
 def sigmoid(x: ArrayLike, K_sig: float, a: float) -> ArrayLike:
     """Sigmoid ``zeta(x) = K_sig (1/(1 + exp(-a x)) - 1/2)``, eq. (4).
 
     Parameters
     ----------
-    x : float or numpy.ndarray
-        Input [rad].
+    {{x}}
     K_sig : float
         Total gain [rad], > 0 (the range of ``zeta`` is ``(-K_sig/2, K_sig/2)``).
     a : float
@@ -269,15 +282,13 @@ def sigmoid(x: ArrayLike, K_sig: float, a: float) -> ArrayLike:
     return _apply(_sigmoid_loop, x, K_sig, a)
 
 
+@fill_doc(_DOCS)
 def sigmoid_x1(K_sig: float, a: float) -> float:
     """The point ``x1 > 0`` where ``dzeta/dx = 1`` (Fig. 16(b)).
 
     Parameters
     ----------
-    K_sig : float
-        Total gain [rad], > 0.
-    a : float
-        Steepness [1/rad], > 0; ``K_sig a > 4`` is required.
+    {{K_sig_a}}
 
     Returns
     -------
@@ -293,6 +304,7 @@ def sigmoid_x1(K_sig: float, a: float) -> float:
     return float(sigmoid_x1_scalar(*_check_sigmoid(K_sig, a)))
 
 
+@fill_doc(_DOCS)
 def tangent_intercept(K_sig: float, a: float) -> float:
     """Offset ``zeta(x1) - x1`` of the slope-1 tangent, the sigmoid model's ``eps``.
 
@@ -301,10 +313,7 @@ def tangent_intercept(K_sig: float, a: float) -> float:
 
     Parameters
     ----------
-    K_sig : float
-        Total gain [rad], > 0.
-    a : float
-        Steepness [1/rad], > 0; ``K_sig a > 4``.
+    {{K_sig_a}}
 
     Returns
     -------
@@ -315,17 +324,14 @@ def tangent_intercept(K_sig: float, a: float) -> float:
     return float(tangent_intercept_scalar(K_sig, a))
 
 
+@fill_doc(_DOCS)
 def smoothed_inverse(x: ArrayLike, K_sig: float, a: float) -> ArrayLike:
     """Sigmoid-smoothed inverse dead zone ``zeta'(x)``, eq. (5).
 
     Parameters
     ----------
-    x : float or numpy.ndarray
-        Input [rad].
-    K_sig : float
-        Total gain [rad], > 0.
-    a : float
-        Steepness [1/rad], > 0; ``K_sig a > 4``.
+    {{x}}
+    {{K_sig_a}}
 
     Returns
     -------
@@ -335,7 +341,7 @@ def smoothed_inverse(x: ArrayLike, K_sig: float, a: float) -> ArrayLike:
         non-decreasing and continuously differentiable.
     """
     K_sig, a = _check_sigmoid(K_sig, a)
-    return _apply(_smoothed_inverse_loop, x, K_sig, a)
+    return _apply(_compensate_loop, x, COMP_SIGMOID, 0.0, K_sig, a)
 
 
 def tune_K_sig(eps: float, a: float) -> float:
@@ -438,31 +444,19 @@ class SigmoidModel:
         """Tangent intercept [rad] (`tangent_intercept`), the model's effective ``eps``."""
         return tangent_intercept(self.K_sig, self.a)
 
+    @fill_doc(_DOCS)
     def sigmoid(self, x: ArrayLike) -> ArrayLike:
         """``zeta(x)``, eq. (4).
 
-        Parameters
-        ----------
-        x : float or numpy.ndarray
-            Input [rad].
-
-        Returns
-        -------
-        float or numpy.ndarray
+        {{x_array}}
         """
         return sigmoid(x, self.K_sig, self.a)
 
+    @fill_doc(_DOCS)
     def smoothed_inverse(self, x: ArrayLike) -> ArrayLike:
         """``zeta'(x)``, eq. (5).
 
-        Parameters
-        ----------
-        x : float or numpy.ndarray
-            Input [rad].
-
-        Returns
-        -------
-        float or numpy.ndarray
+        {{x_array}}
         """
         return smoothed_inverse(x, self.K_sig, self.a)
 
@@ -529,9 +523,6 @@ class BacklashCompensation:
         float or numpy.ndarray
             Same shape as ``x``.
         """
-        if self.kind == "inverse_dead_zone":
-            return inverse_dead_zone(x, self.eps)
-        if self.kind == "sigmoid":
-            return smoothed_inverse(x, self.K_sig, self.a)
-        arr = np.asarray(x, dtype=np.float64)
-        return float(arr) if arr.ndim == 0 else arr.copy()
+        return _apply(
+            _compensate_loop, x, compensation_code(self.kind), self.eps, self.K_sig, self.a
+        )
