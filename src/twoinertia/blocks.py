@@ -40,10 +40,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, ClassVar, cast
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 
+from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel
 from twoinertia.discretize import N_COEF as TF2_COEF
 from twoinertia.discretize import filtered_model, to_control, tustin
@@ -68,6 +69,16 @@ __all__ = [
     "pi_step",
     "pid_step",
 ]
+
+_DOCS = {
+    "state_u": """
+        state : numpy.ndarray
+            Unused (length 0).
+        u : float
+            Input.
+        """,
+}
+"""Docstring fragments shared by this module (`twoinertia._docs.fill_doc`)."""
 
 
 # --------------------------------------------------------------------------- kernels
@@ -101,6 +112,7 @@ def tf2_step(coef: np.ndarray, state: np.ndarray, u: float) -> float:
 
 
 @kernel
+@fill_doc(_DOCS)
 def p_step(coef: np.ndarray, state: np.ndarray, u: float) -> float:
     """Static gain ``y = K_p u``.
 
@@ -108,10 +120,7 @@ def p_step(coef: np.ndarray, state: np.ndarray, u: float) -> float:
     ----------
     coef : numpy.ndarray
         ``[K_p]``.
-    state : numpy.ndarray
-        Unused (length 0).
-    u : float
-        Input.
+    {{state_u}}
 
     Returns
     -------
@@ -293,6 +302,15 @@ def _check_limits(u_min: float, u_max: float) -> tuple[float, float]:
     return lo, hi
 
 
+def _set_dt_cutoff(block: Any) -> tuple[float, float]:
+    """Check a frozen block's ``dt`` and ``cutoff_Hz`` (below Nyquist), store them as floats."""
+    dt = check_positive("dt", block.dt, "s")
+    f = _check_below_nyquist("cutoff_Hz", block.cutoff_Hz, dt)
+    object.__setattr__(block, "dt", dt)
+    object.__setattr__(block, "cutoff_Hz", f)
+    return dt, f
+
+
 def _frozen(a: np.ndarray) -> np.ndarray:
     a = np.ascontiguousarray(a, dtype=np.float64)
     a.setflags(write=False)
@@ -398,11 +416,8 @@ class LowPass1(_TF2Block):
     coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        dt = check_positive("dt", self.dt, "s")
-        f = _check_below_nyquist("cutoff_Hz", self.cutoff_Hz, dt)
+        dt, f = _set_dt_cutoff(self)
         w = 2.0 * math.pi * f
-        object.__setattr__(self, "dt", dt)
-        object.__setattr__(self, "cutoff_Hz", f)
         coef = tustin([1.0], [1.0 / w, 1.0], dt, f if self.prewarp else None)
         object.__setattr__(self, "coef", _frozen(coef))
 
@@ -436,11 +451,8 @@ class LowPassedModel(_TF2Block):
     coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        dt = check_positive("dt", self.dt, "s")
-        f = _check_below_nyquist("cutoff_Hz", self.cutoff_Hz, dt)
+        dt, f = _set_dt_cutoff(self)
         m1, m0 = check_finite("m1", self.m1), check_finite("m0", self.m0)
-        object.__setattr__(self, "dt", dt)
-        object.__setattr__(self, "cutoff_Hz", f)
         object.__setattr__(self, "coef", _frozen(filtered_model([m1, m0], f, dt, self.prewarp)))
 
 
@@ -464,12 +476,9 @@ class LowPass2(_TF2Block):
     coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        dt = check_positive("dt", self.dt, "s")
-        f = _check_below_nyquist("cutoff_Hz", self.cutoff_Hz, dt)
+        dt, f = _set_dt_cutoff(self)
         zeta = check_positive("zeta", self.zeta)
         w = 2.0 * math.pi * f
-        object.__setattr__(self, "dt", dt)
-        object.__setattr__(self, "cutoff_Hz", f)
         object.__setattr__(self, "zeta", zeta)
         object.__setattr__(self, "coef", _frozen(tustin([w * w], [1.0, 2.0 * zeta * w, w * w], dt)))
 
@@ -553,15 +562,13 @@ class PGain:
         """Empty state, shape ``(0,)``."""
         return np.zeros(0)
 
+    @fill_doc(_DOCS)
     def step(self, state: np.ndarray, u: float) -> float:
         """Return ``K_p u``.
 
         Parameters
         ----------
-        state : numpy.ndarray
-            Unused (length 0).
-        u : float
-            Input.
+        {{state_u}}
 
         Returns
         -------
@@ -602,15 +609,32 @@ class PGain:
 
 
 class _ClampedBlock:
-    """Shared API of PI and PID; subclasses set ``dt``, ``coef``, ``N_STATE`` and ``_kernel``."""
+    """Shared API of PI and PID; subclasses set the fields, ``coef``, ``N_STATE``, ``_kernel``."""
 
     N_STATE: ClassVar[int]
     dt: float
+    u_min: float
+    u_max: float
     coef: np.ndarray
 
     @staticmethod
     def _kernel(coef: np.ndarray, state: np.ndarray, e: float, freeze: int) -> float:
         raise NotImplementedError
+
+    def _store_gains(self, *gains: tuple[str, str]) -> float:
+        """Check and store the ``(name, unit)`` gains (>= 0) and ``dt`` (> 0); return ``dt``."""
+        for name, unit in gains:
+            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name), unit))
+        dt = check_positive("dt", self.dt, "s")
+        object.__setattr__(self, "dt", dt)
+        return dt
+
+    def _store_limits(self) -> tuple[float, float]:
+        """Check and store ``u_min < u_max``; return them."""
+        lo, hi = _check_limits(self.u_min, self.u_max)
+        object.__setattr__(self, "u_min", lo)
+        object.__setattr__(self, "u_max", hi)
+        return lo, hi
 
     def initial_state(self) -> np.ndarray:
         """Zero state (see the module docstring for the layout)."""
@@ -683,13 +707,9 @@ class PI(_ClampedBlock):
     _kernel = staticmethod(pi_step)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "K_p", check_nonnegative("K_p", self.K_p))
-        object.__setattr__(self, "K_i", check_nonnegative("K_i", self.K_i, "1/s"))
-        object.__setattr__(self, "dt", check_positive("dt", self.dt, "s"))
-        lo, hi = _check_limits(self.u_min, self.u_max)
-        object.__setattr__(self, "u_min", lo)
-        object.__setattr__(self, "u_max", hi)
-        object.__setattr__(self, "coef", _frozen(_pi_coef(self.K_p, self.K_i, self.dt, lo, hi)))
+        dt = self._store_gains(("K_p", ""), ("K_i", "1/s"))
+        lo, hi = self._store_limits()
+        object.__setattr__(self, "coef", _frozen(_pi_coef(self.K_p, self.K_i, dt, lo, hi)))
 
     def to_control(self) -> control.TransferFunction:
         """Tustin discretization of the linear part ``K_p + K_i/s`` (limits ignored)."""
@@ -740,20 +760,15 @@ class PID(_ClampedBlock):
     _kernel = staticmethod(pid_step)
 
     def __post_init__(self) -> None:
-        for name, unit in (("K_p", ""), ("K_i", "1/s"), ("K_d", "s")):
-            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name), unit))
-        dt = check_positive("dt", self.dt, "s")
+        dt = self._store_gains(("K_p", ""), ("K_i", "1/s"), ("K_d", "s"))
         tau_d = 4.0 * dt if self.tau_d is None else check_positive("tau_d", self.tau_d, "s")
         if not tau_d > dt / math.pi:
             raise ParameterError(
                 f"tau_d must be > dt/pi = {dt / math.pi:g} s (derivative filter cut-off below "
                 f"Nyquist), got {tau_d!r}"
             )
-        lo, hi = _check_limits(self.u_min, self.u_max)
-        object.__setattr__(self, "dt", dt)
+        lo, hi = self._store_limits()
         object.__setattr__(self, "tau_d", tau_d)
-        object.__setattr__(self, "u_min", lo)
-        object.__setattr__(self, "u_max", hi)
         d_coef = tustin([self.K_d, 0.0], [tau_d, 1.0], dt)
         coef = np.concatenate((_pi_coef(self.K_p, self.K_i, dt, lo, hi), d_coef))
         object.__setattr__(self, "coef", _frozen(coef))
