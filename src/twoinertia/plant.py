@@ -73,6 +73,7 @@ import numpy as np
 import scipy.linalg
 
 from twoinertia import model
+from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel, kernel_inline
 from twoinertia.params import ParameterError, PlantParams, check_positive
 
@@ -91,6 +92,18 @@ __all__ = [
     "plant_advance",
     "joint_torque",
 ]
+
+_DOCS = {
+    "params_dt": """
+        Parameters
+        ----------
+        params : PlantParams
+            The plant.
+        dt : float
+            Sampling period [s], > 0.
+        """,
+}
+"""Docstring fragments shared by this module (`twoinertia._docs.fill_doc`)."""
 
 # Dynamic modes.
 FREE, POS, NEG = 0, 1, 2
@@ -222,15 +235,11 @@ class PlantTables(NamedTuple):
 
 
 @functools.lru_cache(maxsize=256)
+@fill_doc(_DOCS)
 def plant_tables(params: PlantParams, dt: float = 5e-4) -> PlantTables:
     """The plant's matrix exponentials, dynamics and guards by name (cached, read-only).
 
-    Parameters
-    ----------
-    params : PlantParams
-        The plant.
-    dt : float
-        Sampling period [s], > 0.
+    {{params_dt}}
 
     Returns
     -------
@@ -308,15 +317,11 @@ def plant_tables(params: PlantParams, dt: float = 5e-4) -> PlantTables:
 
 
 @functools.lru_cache(maxsize=256)
+@fill_doc(_DOCS)
 def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
     """Precompute the table every compiled plant kernel takes (cached, read-only).
 
-    Parameters
-    ----------
-    params : PlantParams
-        The plant.
-    dt : float
-        Sampling period [s], > 0.
+    {{params_dt}}
 
     Returns
     -------
