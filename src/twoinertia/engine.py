@@ -49,7 +49,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from twoinertia import limits
+from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel, kernel_inline
+from twoinertia._plant_docs import PLANT_DOCS
 from twoinertia.blocks import PID, pid_step
 from twoinertia.controller import FAULT_CODE, OUT, ControllerDesign, supervised_step
 from twoinertia.errors import ParameterError, SimulationError
@@ -1060,6 +1062,7 @@ def plant_x0(
     return np.array(initial_state(params, x0)[:5])
 
 
+@fill_doc(PLANT_DOCS)
 def plant_iosystem(params: PlantParams, dt: float = 5e-4, *, name: str = "plant") -> Any:
     """The exact backlash plant as a discrete python-control ``NonlinearIOSystem``.
 
@@ -1070,10 +1073,7 @@ def plant_iosystem(params: PlantParams, dt: float = 5e-4, *, name: str = "plant"
 
     Parameters
     ----------
-    params : PlantParams
-        The plant.
-    dt : float
-        Sampling period [s].
+    {{params_dt}}
     name : str
         System name in interconnections.
 

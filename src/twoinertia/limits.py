@@ -62,6 +62,8 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from twoinertia._docs import fill_doc
+from twoinertia._plant_docs import PLANT_DOCS
 from twoinertia.errors import ParameterError, TwoInertiaError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -308,6 +310,7 @@ def check_plant(
         check_resonance(params, dt, force=force, source=source)
 
 
+@fill_doc(PLANT_DOCS)
 def check_resonance(
     params: PlantParams, dt: float, *, force: bool = False, source: str = ""
 ) -> None:
@@ -315,10 +318,7 @@ def check_resonance(
 
     Parameters
     ----------
-    params : PlantParams
-        The plant.
-    dt : float
-        Sampling period [s].
+    {{params_dt}}
     force : bool
         Warn instead of raising.
     source : str

@@ -41,6 +41,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from twoinertia._docs import fill_doc
+from twoinertia._plant_docs import PLANT_DOCS
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams, check_positive
 
@@ -69,17 +71,26 @@ INPUTS = ("T_M", "T_ext")
 OUTPUTS = ("theta_M", "theta_L", "omega_M", "omega_L", "dtheta", "T_s")
 """Outputs `output_matrix` knows: the states, the torsion angle and the shaft torque."""
 
+_DOCS = {
+    **PLANT_DOCS,
+    "contact_dt": """
+        params : PlantParams
+            The plant (in contact).
+        dt : float
+            Sampling period [s].
+        """,
+}
+"""Docstring fragments shared by this module (`twoinertia._docs.fill_doc`)."""
+
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
 
+@fill_doc(_DOCS)
 def shaft_torque(params: PlantParams) -> tuple[FloatArray, FloatArray]:
     """How the shaft torque is made and where it acts.
 
-    Parameters
-    ----------
-    params : PlantParams
-        The plant.
+    {{params_section}}
 
     Returns
     -------
@@ -199,6 +210,7 @@ def state_space(
     )
 
 
+@fill_doc(_DOCS)
 def zoh_matrices(params: PlantParams, dt: float) -> tuple[FloatArray, FloatArray]:
     """Zero-order-hold discretization ``x[k+1] = Ad x[k] + Bd u[k]`` of `matrices` at ``dt`` [s].
 
@@ -208,10 +220,7 @@ def zoh_matrices(params: PlantParams, dt: float) -> tuple[FloatArray, FloatArray
 
     Parameters
     ----------
-    params : PlantParams
-        The plant (in contact).
-    dt : float
-        Sampling period [s].
+    {{contact_dt}}
 
     Returns
     -------
@@ -233,6 +242,7 @@ def _zoh(params: PlantParams, dt: float) -> tuple[FloatArray, FloatArray]:
     return out
 
 
+@fill_doc(_DOCS)
 def discretize(
     params: PlantParams,
     dt: float,
@@ -244,10 +254,7 @@ def discretize(
 
     Parameters
     ----------
-    params : PlantParams
-        The plant (in contact).
-    dt : float
-        Sampling period [s].
+    {{contact_dt}}
     inputs : sequence of str
         Subset of `INPUTS` [N m].
     outputs : sequence of str
@@ -380,13 +387,11 @@ def resonances(params: PlantParams) -> dict[str, float]:
     return out
 
 
+@fill_doc(_DOCS)
 def summary(params: PlantParams) -> dict[str, object]:
     """Parameters, resonances and the linear plant's poles, JSON-ready (``twoinertia analyze``).
 
-    Parameters
-    ----------
-    params : PlantParams
-        The plant.
+    {{params_section}}
 
     Returns
     -------

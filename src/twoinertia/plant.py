@@ -75,6 +75,7 @@ import scipy.linalg
 from twoinertia import model
 from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel, kernel_inline
+from twoinertia._plant_docs import PLANT_DOCS
 from twoinertia.params import ParameterError, PlantParams, check_positive
 
 __all__ = [
@@ -93,17 +94,6 @@ __all__ = [
     "joint_torque",
 ]
 
-_DOCS = {
-    "params_dt": """
-        Parameters
-        ----------
-        params : PlantParams
-            The plant.
-        dt : float
-            Sampling period [s], > 0.
-        """,
-}
-"""Docstring fragments shared by this module (`twoinertia._docs.fill_doc`)."""
 
 # Dynamic modes.
 FREE, POS, NEG = 0, 1, 2
@@ -235,10 +225,12 @@ class PlantTables(NamedTuple):
 
 
 @functools.lru_cache(maxsize=256)
-@fill_doc(_DOCS)
+@fill_doc(PLANT_DOCS)
 def plant_tables(params: PlantParams, dt: float = 5e-4) -> PlantTables:
     """The plant's matrix exponentials, dynamics and guards by name (cached, read-only).
 
+    Parameters
+    ----------
     {{params_dt}}
 
     Returns
@@ -317,10 +309,12 @@ def plant_tables(params: PlantParams, dt: float = 5e-4) -> PlantTables:
 
 
 @functools.lru_cache(maxsize=256)
-@fill_doc(_DOCS)
+@fill_doc(PLANT_DOCS)
 def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
     """Precompute the table every compiled plant kernel takes (cached, read-only).
 
+    Parameters
+    ----------
     {{params_dt}}
 
     Returns
