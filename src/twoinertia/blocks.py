@@ -37,6 +37,7 @@ the downstream signal increases with this block's output.
 
 from __future__ import annotations
 
+import collections
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -255,6 +256,19 @@ class Layout:
     def names(self) -> tuple[str, ...]:
         """Part names in storage order."""
         return tuple(self._slices)
+
+    def offsets(self) -> Any:
+        """The first index of every part as a named tuple (``layout.offsets().DOB``).
+
+        Returns
+        -------
+        tuple
+            A `collections.namedtuple` of ints, fields the part names in storage
+            order. As a module constant it is what a compiled kernel indexes with:
+            numba compiles the global tuple's ints as constants.
+        """
+        offsets = collections.namedtuple("Offsets", self._slices)  # type: ignore[misc]
+        return offsets(*(sl.start for sl in self._slices.values()))
 
     def pack(self, parts: dict[str, np.ndarray | Sequence[float]]) -> np.ndarray:
         """Concatenate the parts into one float64 array in storage order.

@@ -74,6 +74,7 @@ from typing import Any
 
 import numpy as np
 
+from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel, kernel_inline
 from twoinertia.blocks import (
     PI,
@@ -123,19 +124,34 @@ __all__ = [
     "supervised_step",
 ]
 
+_DOCS = {
+    "coef_state": """
+        coef : numpy.ndarray
+            `ControllerDesign.coef` (layout `COEF`).
+        state : numpy.ndarray
+            Length `STATE_SIZE` (layout `STATE`), updated in place.
+        """,
+}
+"""Docstring fragments shared by this module (`twoinertia._docs.fill_doc`)."""
+
 _N_OPTIONS = 5  # [ff_on, fb_on, ltc, T_max, delay]
+
+_BLOCK_TYPES: tuple[tuple[str, Any], ...] = (
+    ("C_P", PGain),
+    ("Q_FF", DiscreteTF),
+    ("DOB", TorqueObserver),
+    ("RFOB", TorqueObserver),
+    ("LDOB", LoadDisturbanceObserver),
+    ("PD", PseudoDifferential),
+    ("PI", PI),
+    ("inv_K", PGain),
+    ("comp", BacklashCompensation),
+)
+"""The blocks of `controller_step` and their types, in storage order (`COEF`, `STATE`)."""
 
 COEF = Layout(
     [
-        ("C_P", PGain.N_COEF),
-        ("Q_FF", DiscreteTF.N_COEF),
-        ("DOB", TorqueObserver.N_COEF),
-        ("RFOB", TorqueObserver.N_COEF),
-        ("LDOB", LoadDisturbanceObserver.N_COEF),
-        ("PD", PseudoDifferential.N_COEF),
-        ("PI", PI.N_COEF),
-        ("inv_K", PGain.N_COEF),
-        ("comp", BacklashCompensation.N_COEF),
+        *((name, cls.N_COEF) for name, cls in _BLOCK_TYPES),
         ("options", _N_OPTIONS),
         ("supervisor", Supervisor.N_COEF),
     ]
@@ -148,12 +164,7 @@ COEF = Layout(
 _OUTPUTS = ("T_s_hat", "d_L_hat", "d_M_hat", "omega_M_ref", "dw_ff", "dw_fb", "T_s_ref")
 STATE = Layout(
     [
-        ("Q_FF", DiscreteTF.N_STATE),
-        ("DOB", TorqueObserver.N_STATE),
-        ("RFOB", TorqueObserver.N_STATE),
-        ("LDOB", LoadDisturbanceObserver.N_STATE),
-        ("PD", PseudoDifferential.N_STATE),
-        ("PI", PI.N_STATE),
+        *((name, cls.N_STATE) for name, cls in _BLOCK_TYPES if cls.N_STATE),
         ("T_M_prev", 1),
         ("T_M_prev2", 1),
         ("T_Lm_prev", 1),
@@ -175,59 +186,24 @@ FAULT_CODE = STATE.offset("supervisor") + S_CODE
 FAULT_LATCHED = STATE.offset("supervisor") + S_LATCHED
 """State slot of the latch flag (1.0 while a fault is latched)."""
 
-# Offsets as module constants: numba compiles module-level ints as constants.
-_C_P = COEF.offset("C_P")
-_C_QFF = COEF.offset("Q_FF")
-_C_DOB = COEF.offset("DOB")
-_C_RFOB = COEF.offset("RFOB")
-_C_LDOB = COEF.offset("LDOB")
-_C_PD = COEF.offset("PD")
-_C_PI = COEF.offset("PI")
-_C_INV_K = COEF.offset("inv_K")
-_C_COMP = COEF.offset("comp")
-_C_OPT = COEF.offset("options")
-_N_TF2 = DiscreteTF.N_COEF
-_N_OBS = TorqueObserver.N_COEF
-_N_LDOB = LoadDisturbanceObserver.N_COEF
-_N_PI = PI.N_COEF
-_S_QFF = STATE.offset("Q_FF")
-_S_DOB = STATE.offset("DOB")
-_S_RFOB = STATE.offset("RFOB")
-_S_LDOB = STATE.offset("LDOB")
-_S_PD = STATE.offset("PD")
-_S_PI = STATE.offset("PI")
-_NS_TF2 = DiscreteTF.N_STATE
-_NS_OBS = TorqueObserver.N_STATE
-_NS_LDOB = LoadDisturbanceObserver.N_STATE
-_NS_PI = PI.N_STATE
-_S_TM_PREV = STATE.offset("T_M_prev")
-_S_TM_PREV2 = STATE.offset("T_M_prev2")
-_S_TLM_PREV = STATE.offset("T_Lm_prev")
-_S_SAT_PREV = STATE.offset("sat_prev")
-_S_SAT_PREV2 = STATE.offset("sat_prev2")
-_S_T_S_HAT = OUT["T_s_hat"]
-_S_D_L_HAT = OUT["d_L_hat"]
-_S_D_M_HAT = OUT["d_M_hat"]
-_S_W_REF = OUT["omega_M_ref"]
-_S_DW_FF = OUT["dw_ff"]
-_S_DW_FB = OUT["dw_fb"]
-_S_T_S_REF = OUT["T_s_ref"]
-_C_SUP = COEF.offset("supervisor")
-_N_SUP = Supervisor.N_COEF
-_S_SUP = STATE.offset("supervisor")
-_NS_SUP = Supervisor.N_STATE
+# Offsets as module constants: numba compiles the global tuples' ints as constants.
+_C = COEF.offsets()
+_S = STATE.offsets()
+_N_TF2, _NS_TF2 = DiscreteTF.N_COEF, DiscreteTF.N_STATE
+_N_OBS, _NS_OBS = TorqueObserver.N_COEF, TorqueObserver.N_STATE
+_N_LDOB, _NS_LDOB = LoadDisturbanceObserver.N_COEF, LoadDisturbanceObserver.N_STATE
+_N_PI, _NS_PI = PI.N_COEF, PI.N_STATE
+_N_SUP, _NS_SUP = Supervisor.N_COEF, Supervisor.N_STATE
 
 
 @kernel
+@fill_doc(_DOCS)
 def controller_step(coef, state, omega_M, omega_L, T_ref, T_Lm):
     """One sample of the Fig. 7 controller; returns the motor torque command T_M [N m].
 
     Parameters
     ----------
-    coef : numpy.ndarray
-        `ControllerDesign.coef` (layout `COEF`).
-    state : numpy.ndarray
-        Length `STATE_SIZE` (layout `STATE`), updated in place.
+    {{coef_state}}
     omega_M, omega_L : float
         Measured (or estimated) velocities at ``t_k`` [rad/s].
     T_ref : float
@@ -240,50 +216,50 @@ def controller_step(coef, state, omega_M, omega_L, T_ref, T_Lm):
     float
         The saturated motor-torque command [N m] (module docstring for its timing).
     """
-    ff_on = coef[_C_OPT]
-    fb_on = coef[_C_OPT + 1]
-    ltc = coef[_C_OPT + 2]
-    T_max = coef[_C_OPT + 3]
-    if coef[_C_OPT + 4] != 0.0:  # computation delay: T_M,k-2 acted over [t_{k-1}, t_k)
-        T_last = state[_S_TM_PREV2]
-        freeze = int(state[_S_SAT_PREV2])
+    ff_on = coef[_C.options]
+    fb_on = coef[_C.options + 1]
+    ltc = coef[_C.options + 2]
+    T_max = coef[_C.options + 3]
+    if coef[_C.options + 4] != 0.0:  # computation delay: T_M,k-2 acted over [t_{k-1}, t_k)
+        T_last = state[_S.T_M_prev2]
+        freeze = int(state[_S.sat_prev2])
     else:
-        T_last = state[_S_TM_PREV]
-        freeze = int(state[_S_SAT_PREV])
+        T_last = state[_S.T_M_prev]
+        freeze = int(state[_S.sat_prev])
     d_M = observer_step(
-        coef[_C_DOB : _C_DOB + _N_OBS], state[_S_DOB : _S_DOB + _NS_OBS], T_last, omega_M
+        coef[_C.DOB : _C.DOB + _N_OBS], state[_S.DOB : _S.DOB + _NS_OBS], T_last, omega_M
     )
     T_s_hat = observer_step(
-        coef[_C_RFOB : _C_RFOB + _N_OBS], state[_S_RFOB : _S_RFOB + _NS_OBS], T_last, omega_M
+        coef[_C.RFOB : _C.RFOB + _N_OBS], state[_S.RFOB : _S.RFOB + _NS_OBS], T_last, omega_M
     )
     d_L = ldob_step(
-        coef[_C_LDOB : _C_LDOB + _N_LDOB],
-        state[_S_LDOB : _S_LDOB + _NS_LDOB],
+        coef[_C.LDOB : _C.LDOB + _N_LDOB],
+        state[_S.LDOB : _S.LDOB + _NS_LDOB],
         T_s_hat,
-        state[_S_TLM_PREV],
+        state[_S.T_Lm_prev],
         omega_L,
     )
     T_s_ref = T_ref + d_L if ltc != 0.0 else T_ref
     x = compensate_scalar(
-        int(coef[_C_COMP]),
-        T_s_ref * coef[_C_INV_K],
-        coef[_C_COMP + 1],
-        coef[_C_COMP + 2],
-        coef[_C_COMP + 3],
+        int(coef[_C.comp]),
+        T_s_ref * coef[_C.inv_K],
+        coef[_C.comp + 1],
+        coef[_C.comp + 2],
+        coef[_C.comp + 3],
     )
-    dw_ff = tf2_step(coef[_C_PD : _C_PD + _N_TF2], state[_S_PD : _S_PD + _NS_TF2], x) * ff_on
+    dw_ff = tf2_step(coef[_C.PD : _C.PD + _N_TF2], state[_S.PD : _S.PD + _NS_TF2], x) * ff_on
     dw_fb = 0.0
     if fb_on != 0.0:
         dw_fb = pi_step(
-            coef[_C_PI : _C_PI + _N_PI],
-            state[_S_PI : _S_PI + _NS_PI],
+            coef[_C.PI : _C.PI + _N_PI],
+            state[_S.PI : _S.PI + _NS_PI],
             T_s_ref - T_s_hat,
             freeze,
         )
     w_ref = dw_ff + dw_fb + omega_L
     T_M = (
-        coef[_C_P] * (w_ref - omega_M)
-        + tf2_step(coef[_C_QFF : _C_QFF + _N_TF2], state[_S_QFF : _S_QFF + _NS_TF2], w_ref)
+        coef[_C.C_P] * (w_ref - omega_M)
+        + tf2_step(coef[_C.Q_FF : _C.Q_FF + _N_TF2], state[_S.Q_FF : _S.Q_FF + _NS_TF2], w_ref)
         + d_M
     )
     sat = 0.0
@@ -293,22 +269,23 @@ def controller_step(coef, state, omega_M, omega_L, T_ref, T_Lm):
     elif T_M < -T_max:
         T_M = -T_max
         sat = -1.0
-    state[_S_TM_PREV2] = state[_S_TM_PREV]
-    state[_S_TM_PREV] = T_M
-    state[_S_SAT_PREV2] = state[_S_SAT_PREV]
-    state[_S_SAT_PREV] = sat
-    state[_S_TLM_PREV] = T_Lm
-    state[_S_T_S_HAT] = T_s_hat
-    state[_S_D_L_HAT] = d_L
-    state[_S_D_M_HAT] = d_M
-    state[_S_W_REF] = w_ref
-    state[_S_DW_FF] = dw_ff
-    state[_S_DW_FB] = dw_fb
-    state[_S_T_S_REF] = T_s_ref
+    state[_S.T_M_prev2] = state[_S.T_M_prev]
+    state[_S.T_M_prev] = T_M
+    state[_S.sat_prev2] = state[_S.sat_prev]
+    state[_S.sat_prev] = sat
+    state[_S.T_Lm_prev] = T_Lm
+    state[_S.T_s_hat] = T_s_hat
+    state[_S.d_L_hat] = d_L
+    state[_S.d_M_hat] = d_M
+    state[_S.omega_M_ref] = w_ref
+    state[_S.dw_ff] = dw_ff
+    state[_S.dw_fb] = dw_fb
+    state[_S.T_s_ref] = T_s_ref
     return T_M
 
 
 @kernel_inline
+@fill_doc(_DOCS)
 def supervised_step(coef, state, y, T_ref, T_Lm, valid):
     """One sample of the supervised controller; returns the motor torque command [N m].
 
@@ -319,10 +296,7 @@ def supervised_step(coef, state, y, T_ref, T_Lm, valid):
 
     Parameters
     ----------
-    coef : numpy.ndarray
-        `ControllerDesign.coef` (layout `COEF`).
-    state : numpy.ndarray
-        Length `STATE_SIZE` (layout `STATE`), updated in place.
+    {{coef_state}}
     y : numpy.ndarray
         ``[theta_M, theta_L, omega_M, omega_L]`` received at ``t_k`` [rad, rad/s].
     T_ref, T_Lm : float
@@ -335,13 +309,13 @@ def supervised_step(coef, state, y, T_ref, T_Lm, valid):
     float
         The motor-torque command [N m]: finite and within ``T_max`` whatever the inputs.
     """
-    sc = coef[_C_SUP : _C_SUP + _N_SUP]
-    ss = state[_S_SUP : _S_SUP + _NS_SUP]
+    sc = coef[_C.supervisor : _C.supervisor + _N_SUP]
+    ss = state[_S.supervisor : _S.supervisor + _NS_SUP]
     if not supervising(sc):
         return controller_step(coef, state, y[2], y[3], T_ref, T_Lm)
     if ss[S_LATCHED] == 0.0:
-        T_prev = state[_S_TM_PREV]
-        T_last = state[_S_TM_PREV2] if coef[_C_OPT + 4] != 0.0 else T_prev
+        T_prev = state[_S.T_M_prev]
+        T_last = state[_S.T_M_prev2] if coef[_C.options + 4] != 0.0 else T_prev
         code = check_inputs(sc, ss, y, T_ref, T_Lm, valid, T_last)
         if code == 0:
             T_M = controller_step(coef, state, y[2], y[3], T_ref, T_Lm)
