@@ -22,6 +22,11 @@ PLANT_DOCS = {
         dt : float
             Sampling period [s], > 0.
         """,
+    "x0": """
+        x0 : tuple of 4 floats, optional
+            ``(theta_M, theta_L, omega_M, omega_L)`` [rad, rad, rad/s, rad/s]; defaults
+            to all zeros: at rest in the middle of the dead zone.
+        """,
 }
 """``params_section``: the Parameters section of a function of the plant alone;
-``params_dt``: the plant and the sampling period."""
+``params_dt``: the plant and the sampling period; ``x0``: the initial state."""

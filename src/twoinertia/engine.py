@@ -1041,6 +1041,7 @@ def simulate(
 # --------------------------------------------------------------------------- python-control
 
 
+@fill_doc(PLANT_DOCS)
 def plant_x0(
     params: PlantParams, x0: tuple[float, float, float, float] | None = None
 ) -> np.ndarray:
@@ -1050,9 +1051,7 @@ def plant_x0(
     ----------
     params : PlantParams
         The plant (its backlash decides the initial contact location).
-    x0 : tuple of 4 floats, optional
-        ``(theta_M, theta_L, omega_M, omega_L)`` [rad, rad, rad/s, rad/s];
-        default at rest at the origin.
+    {{x0}}
 
     Returns
     -------

@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from twoinertia._jit import kernel
-from twoinertia.blocks import LowPass1, LowPassedModel, tf2_step
+from twoinertia.blocks import LowPass1, LowPassedModel, _frozen, tf2_step
 from twoinertia.discretize import N_COEF, series, to_control
 from twoinertia.errors import ParameterError
 from twoinertia.params import check_nonnegative, check_positive
@@ -117,12 +117,6 @@ def _check(name: str, J_n: float, D_n: float, cutoff_Hz: float, dt: float) -> fl
             "lower it"
         )
     return f
-
-
-def _frozen(c: np.ndarray) -> np.ndarray:
-    c = np.ascontiguousarray(c, dtype=np.float64)
-    c.flags.writeable = False
-    return c
 
 
 @dataclass(frozen=True)

@@ -349,6 +349,7 @@ def _rest_state(params: PlantParams) -> np.ndarray:
     return xs
 
 
+@fill_doc(PLANT_DOCS)
 def initial_state(
     params: PlantParams, x0: tuple[float, float, float, float] | None = None
 ) -> np.ndarray:
@@ -358,9 +359,7 @@ def initial_state(
     ----------
     params : PlantParams
         The plant; its eps and contact model decide the initial location.
-    x0 : tuple of 4 floats, optional
-        ``(theta_M, theta_L, omega_M, omega_L)`` [rad, rad, rad/s, rad/s]; defaults
-        to all zeros: at rest in the middle of the dead zone.
+    {{x0}}
 
     Returns
     -------
