@@ -1,7 +1,8 @@
 """The ``twoinertia`` command line: argument parsing and printing only, no numerics.
 
 One module per command group, imported statically (a broken module fails the
-import loudly instead of removing its commands):
+import loudly instead of removing its commands); each lists its commands as
+``COMMANDS`` (`twoinertia.cli._common.Command`: help, example, options, run):
 
 =================  =======================================================
 module             commands
@@ -34,9 +35,13 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
-from twoinertia import limits
-from twoinertia.cli import analyze, cases, design, export, ident, sweep
-from twoinertia.errors import TwoInertiaError
+from twoinertia._blas import limit_blas_threads
+
+limit_blas_threads()  # before numpy loads: see twoinertia._blas
+
+from twoinertia import limits  # noqa: E402
+from twoinertia.cli import analyze, cases, design, export, ident, sweep  # noqa: E402
+from twoinertia.errors import TwoInertiaError  # noqa: E402
 
 __all__ = ["build_parser", "main"]
 
@@ -63,7 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for module in (analyze, design, cases, ident, export, sweep):
-        module.register(sub)
+        for command in module.COMMANDS:
+            command.add_to(sub)
     return parser
 
 

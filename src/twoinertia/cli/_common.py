@@ -1,4 +1,4 @@
-"""What every command shares: the command parser with its example, options, output checks, JSON.
+"""What every command shares: the command table, common options, output checks, JSON.
 
 Nothing here imports numpy or the numerical modules, so building the parser
 (``twoinertia --help``) stays light.
@@ -11,22 +11,24 @@ import json
 import math
 import os
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from twoinertia import limits
+from twoinertia._docs import fill_doc
 from twoinertia._files import atomic_open
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams, load_params
 
 __all__ = [
-    "add_command",
+    "Command",
     "add_force",
+    "add_int",
     "add_json",
     "add_params",
     "atomic_open",
-    "nonnegative_int",
-    "positive_int",
     "output_dir",
     "output_file",
     "plant_params",
@@ -34,75 +36,132 @@ __all__ = [
     "progress",
 ]
 
+_DOCS = {
+    "p": """
+        p : argparse.ArgumentParser
+            The command's parser.
+        """,
+}
+"""Documentation the option adders share (`twoinertia._docs.fill_doc`)."""
 
-def add_command(
-    subparsers: Any, name: str, help: str, example: str, description: str | None = None
-) -> argparse.ArgumentParser:
-    """Add the sub-command ``name``; its ``--help`` ends with the line ``example: <example>``.
+
+@dataclass(frozen=True)
+class Command:
+    """A command: its help, its example, its options and what it runs (or its sub-commands).
+
+    Each command module lists its commands as ``COMMANDS``; `add_to` is the one
+    place that turns them into parsers.
 
     Parameters
     ----------
-    subparsers : argparse._SubParsersAction
-        From ``add_subparsers`` of the parent parser.
     name : str
         Command name.
     help : str
         One-line summary shown in the parent's help.
     example : str
-        A complete command line (starting with ``twoinertia``) for the epilog.
+        A complete command line (starting with ``twoinertia``): the last line of the
+        command's ``--help``, ``example: <example>``.
+    run : callable, optional
+        ``run(args) -> int``, the exit code; None for a group of sub-commands.
+    options : tuple of callable
+        Each adds options to the command's parser (e.g. `add_json`), in this order.
+    commands : tuple of Command
+        The sub-commands of a group.
+    dest : str, optional
+        A group: the attribute of the parsed arguments naming the sub-command
+        (default ``<name>_command``).
+    metavar : str
+        A group: what its usage calls the sub-command.
     description : str, optional
         Longer text of the command's own help (default ``help``).
-
-    Returns
-    -------
-    argparse.ArgumentParser
-        The command's parser, with ``--debug`` (also accepted after the command).
     """
-    p: argparse.ArgumentParser = subparsers.add_parser(
-        name,
-        help=help,
-        description=description or help,
-        epilog=f"example: {example}",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    # SUPPRESS: absent here, the top-level --debug default stays in the namespace.
-    p.add_argument(
-        "--debug",
-        action="store_true",
-        default=argparse.SUPPRESS,
-        help="show the traceback of an error",
-    )
-    return p
+
+    name: str
+    help: str
+    example: str
+    run: Callable[[argparse.Namespace], int] | None = None
+    options: tuple[Callable[[argparse.ArgumentParser], None], ...] = ()
+    commands: tuple[Command, ...] = ()
+    dest: str | None = None
+    metavar: str = "WHAT"
+    description: str | None = None
+
+    def __post_init__(self) -> None:
+        if (self.run is None) == (not self.commands):
+            raise TypeError(f"command {self.name!r}: give either run or sub-commands")
+
+    def add_to(self, subparsers: Any) -> argparse.ArgumentParser:
+        """Add the command (and its sub-commands) to ``subparsers``.
+
+        Parameters
+        ----------
+        subparsers : argparse._SubParsersAction
+            From ``add_subparsers`` of the parent parser.
+
+        Returns
+        -------
+        argparse.ArgumentParser
+            The command's parser, with ``--debug`` (also accepted after the
+            command) and its options; a leaf sets ``func`` to `run`.
+        """
+        p: argparse.ArgumentParser = subparsers.add_parser(
+            self.name,
+            help=self.help,
+            description=self.description or self.help,
+            epilog=f"example: {self.example}",
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        # SUPPRESS: absent here, the top-level --debug default stays in the namespace.
+        p.add_argument(
+            "--debug",
+            action="store_true",
+            default=argparse.SUPPRESS,
+            help="show the traceback of an error",
+        )
+        for add in self.options:
+            add(p)
+        if self.run is not None:
+            p.set_defaults(func=self.run)
+        else:
+            dest = self.dest or f"{self.name}_command"
+            sub = p.add_subparsers(dest=dest, metavar=self.metavar, required=True)
+            for command in self.commands:
+                command.add_to(sub)
+        return p
 
 
+@fill_doc(_DOCS)
 def add_json(p: argparse.ArgumentParser, what: str = "print one JSON object (SI units)") -> None:
     """Add ``--json``.
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The command's parser.
+    {{p}}
     what : str
         Help text.
     """
     p.add_argument("--json", action="store_true", help=what)
 
 
-def add_params(p: argparse.ArgumentParser) -> None:
-    """Add ``--params FILE`` (plant parameters; default Table I).
+@fill_doc(_DOCS)
+def add_params(p: argparse.ArgumentParser, force_also: str = "") -> None:
+    """Add ``--params FILE`` (plant parameters; default Table I) and its `add_force`.
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The command's parser.
+    {{p}}
+    force_also : str
+        What else ``--force`` overrides (`add_force`'s ``also``).
     """
     p.add_argument(
         "--params",
         metavar="FILE",
         help="plant parameters (TOML, [plant] table; default Table I, eps = 6 mrad)",
     )
+    add_force(p, also=force_also)
 
 
+@fill_doc(_DOCS)
 def add_force(p: argparse.ArgumentParser, also: str = "") -> None:
     """Add ``--force``: implausible values (never non-finite ones) warn instead of failing.
 
@@ -110,8 +169,7 @@ def add_force(p: argparse.ArgumentParser, also: str = "") -> None:
 
     Parameters
     ----------
-    p : argparse.ArgumentParser
-        The command's parser.
+    {{p}}
     also : str
         What else the flag overrides, appended to the help (e.g. "a weak design").
     """
@@ -153,26 +211,29 @@ def _int_at_least(text: str, lowest: int) -> int:
     return value
 
 
-def nonnegative_int(text: str) -> int:
-    """argparse type: an integer >= 0 (a random seed).
+@fill_doc(_DOCS)
+def add_int(
+    p: argparse.ArgumentParser, flag: str, help: str, *, lowest: int = 1, default: int | None = None
+) -> None:
+    """Add the integer option ``flag N``; a value below ``lowest`` is a one-line usage error.
 
     Parameters
     ----------
-    text : str
-        The option's value.
+    {{p}}
+    flag : str
+        The option, e.g. ``"--workers"``.
+    help : str
+        Help text.
+    lowest : int
+        The smallest value accepted (1 for a count, 0 for a random seed).
+    default : int, optional
+        The value without the option.
     """
-    return _int_at_least(text, 0)
 
+    def integer(text: str) -> int:
+        return _int_at_least(text, lowest)
 
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1 (a count).
-
-    Parameters
-    ----------
-    text : str
-        The option's value.
-    """
-    return _int_at_least(text, 1)
+    p.add_argument(flag, type=integer, default=default, metavar="N", help=help)
 
 
 def output_file(path: str, option: str, suffix: str) -> Path:

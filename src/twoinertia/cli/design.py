@@ -6,16 +6,9 @@ import argparse
 from typing import Any
 
 from twoinertia import limits
-from twoinertia.cli._common import (
-    add_command,
-    add_force,
-    add_json,
-    add_params,
-    plant_params,
-    print_json,
-)
+from twoinertia.cli._common import Command, add_json, add_params, plant_params, print_json
 
-__all__ = ["register"]
+__all__ = ["COMMANDS"]
 
 
 def run_design(args: argparse.Namespace) -> int:
@@ -146,21 +139,8 @@ def _print_text(out: dict[str, Any], delay: bool) -> None:
     )
 
 
-def register(subparsers: Any) -> None:
-    """Add ``design`` to the top-level sub-parsers.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        From the top-level parser.
-    """
-    p = add_command(
-        subparsers,
-        "design",
-        "design the Fig. 7 controller: gains, margins, sigmoid",
-        "twoinertia design --params bench.toml --velocity ideal --json",
-    )
-    add_params(p)
+def _options(p: argparse.ArgumentParser) -> None:
+    add_params(p, force_also="a weak design")
     add_json(p)
     p.add_argument(
         "--sigmoid-a",
@@ -195,5 +175,14 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--max-overshoot-pct", type=float, metavar="PCT", help="step-overshoot criterion [%%] (20)"
     )
-    add_force(p, also="a weak design")
-    p.set_defaults(func=run_design)
+
+
+COMMANDS = (
+    Command(
+        "design",
+        "design the Fig. 7 controller: gains, margins, sigmoid",
+        "twoinertia design --params bench.toml --velocity ideal --json",
+        run=run_design,
+        options=(_options,),
+    ),
+)

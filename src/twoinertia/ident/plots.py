@@ -12,14 +12,27 @@ from pathlib import Path
 
 import numpy as np
 
-from twoinertia._files import atomic_open
+from twoinertia._docs import fill_doc
 from twoinertia.ident.backlash import BacklashResult
 from twoinertia.ident.bench import BenchResult
 from twoinertia.ident.fit import FitResult
 from twoinertia.ident.frf import FRF
 from twoinertia.ident.logs import Log
+from twoinertia.plots.style import save_png
 
 __all__ = ["plot_backlash", "plot_bench", "plot_frf"]
+
+_DOC = {
+    "path": """
+        path : str or path-like
+            PNG file.
+
+        Returns
+        -------
+        pathlib.Path
+            The written file.
+        """
+}
 
 
 def _figure(nrows: int, ncols: int, size: tuple[float, float]):
@@ -32,13 +45,7 @@ def _figure(nrows: int, ncols: int, size: tuple[float, float]):
     return fig, axes
 
 
-def _write(fig, path: str | os.PathLike[str]) -> Path:
-    """Write ``fig`` as PNG, atomically (nothing half-written is left)."""
-    with atomic_open(path, "wb") as fh:
-        fig.savefig(fh, dpi=100, format="png")
-    return Path(path)
-
-
+@fill_doc(_DOC)
 def plot_frf(frf: FRF, fit: FitResult, path: str | os.PathLike[str]) -> Path:
     """Bode plots of theta_M/tau_M and theta_L/tau_M, measured vs fitted, with coherence.
 
@@ -48,13 +55,7 @@ def plot_frf(frf: FRF, fit: FitResult, path: str | os.PathLike[str]) -> Path:
         Measured responses.
     fit : FitResult
         Fitted model; drawn on a dense grid over the measured frequencies.
-    path : str or path-like
-        PNG file.
-
-    Returns
-    -------
-    pathlib.Path
-        The written file.
+    {{path}}
     """
     f = frf.f
     fd = np.geomspace(f[0], f[-1], 2000)
@@ -85,9 +86,10 @@ def plot_frf(frf: FRF, fit: FitResult, path: str | os.PathLike[str]) -> Path:
         f"two-inertia fit: resonance {fit.f_resonance_Hz:.2f} Hz,"
         f" antiresonance {fit.f_antiresonance_Hz:.2f} Hz ({frf.method}, grey: fitted band)"
     )
-    return _write(fig, path)
+    return save_png(fig, path)
 
 
+@fill_doc(_DOC)
 def plot_backlash(log: Log, result: BacklashResult, path: str | os.PathLike[str]) -> Path:
     """Torsion and backlash angle with the settled contacts and the traversals (Fig. 6).
 
@@ -97,17 +99,11 @@ def plot_backlash(log: Log, result: BacklashResult, path: str | os.PathLike[str]
         The reversal record.
     result : BacklashResult
         Detected traversals (and the contact estimate's signals, if it ran).
-    path : str or path-like
-        PNG file.
-
-    Returns
-    -------
-    pathlib.Path
-        The written file.
+    {{path}}
     """
     fig, ax = _figure(2, 1, (10.0, 6.0))
     _draw_backlash(ax[0, 0], ax[1, 0], log, result)
-    return _write(fig, path)
+    return save_png(fig, path)
 
 
 def _draw_frf(ax_mag, ax_phase, frf: FRF, fit: FitResult) -> None:
@@ -170,6 +166,7 @@ def _draw_backlash(ax_phi, ax_T, log: Log, result: BacklashResult) -> None:
         a.grid(True, lw=0.3)
 
 
+@fill_doc(_DOC)
 def plot_bench(result: BenchResult, path: str | os.PathLike[str]) -> Path:
     """One page with both fits: the FRFs with the fitted model, the backlash angle.
 
@@ -177,13 +174,7 @@ def plot_bench(result: BenchResult, path: str | os.PathLike[str]) -> Path:
     ----------
     result : BenchResult
         From `twoinertia.ident.identify_bench`.
-    path : str or path-like
-        PNG file.
-
-    Returns
-    -------
-    pathlib.Path
-        The written file.
+    {{path}}
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -200,4 +191,4 @@ def plot_bench(result: BenchResult, path: str | os.PathLike[str]) -> Path:
         f"bench: J_M = {p.J_M:.4g}, J_L = {p.J_L:.4g} kg m^2, K = {p.K:.4g} N m/rad,"
         f" D_M = {p.D_M:.3g}, D_L = {p.D_L:.3g} N m s/rad, eps = {1e3 * p.eps:.4g} mrad"
     )
-    return _write(fig, path)
+    return save_png(fig, path)
