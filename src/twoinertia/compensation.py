@@ -32,7 +32,6 @@ suite:
 
 from __future__ import annotations
 
-import inspect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -62,11 +61,10 @@ __all__ = [
     "tune_K_sig",
 ]
 
+_X = "x : float or numpy.ndarray\n    Input [rad]."
 _DOCS = {
-    "x": """
-        x : float or numpy.ndarray
-            Input [rad].
-        """,
+    "x": _X,
+    "x_array": f"Parameters\n----------\n{_X}\n\nReturns\n-------\nfloat or numpy.ndarray",
     "K_sig_a": """
         K_sig : float
             Total gain [rad], > 0.
@@ -74,10 +72,6 @@ _DOCS = {
             Steepness [1/rad], > 0; ``K_sig a > 4``.
         """,
 }
-_DOCS["x_array"] = (
-    f"Parameters\n----------\n{inspect.cleandoc(_DOCS['x'])}\n\n"
-    "Returns\n-------\nfloat or numpy.ndarray"
-)
 """Docstring fragments shared by this module (`twoinertia._docs.fill_doc`)."""
 
 COMP_NONE = 0
