@@ -403,6 +403,13 @@ def check_samples(
     return n
 
 
+def _check_integer(name: str, value: Any, low: int, fix: str) -> int:
+    """``value`` as int if it is an integer (not a bool) >= ``low``; else raise with ``fix``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+        raise ParameterError(f"{name} = {value!r}: {fix}")
+    return int(value)
+
+
 def check_seed(name: str, seed: Any) -> int:
     """Return ``seed`` as int, or raise unless it is an integer >= 0 (numpy's seeds).
 
@@ -417,12 +424,8 @@ def check_seed(name: str, seed: Any) -> int:
     -------
     int
     """
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-        raise ParameterError(
-            f"{name} = {seed!r}: a random seed must be an integer >= 0;"
-            f" give e.g. {name.split()[-1]} = 0"
-        )
-    return int(seed)
+    fix = f"a random seed must be an integer >= 0; give e.g. {name.split()[-1]} = 0"
+    return _check_integer(name, seed, 0, fix)
 
 
 def check_count(name: str, value: Any) -> int:
@@ -439,9 +442,7 @@ def check_count(name: str, value: Any) -> int:
     -------
     int
     """
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ParameterError(f"{name} = {value!r}: must be an integer >= 1; give e.g. {name} = 1")
-    return int(value)
+    return _check_integer(name, value, 1, f"must be an integer >= 1; give e.g. {name} = 1")
 
 
 def check_frequency(name: str, f_Hz: float, dt: float, *, force: bool = False) -> float:

@@ -182,15 +182,13 @@ class VelocityEstimator:
         """
         return to_control(self._filter(dt), dt)
 
+    @fill_doc(_DOCS)
     def state_space(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The estimator ``theta -> omega_hat`` as matrices ``(A, B, C, D)`` (not 'ideal').
 
         The realization of `twoinertia.discretize.state_space`, for the loop analyses.
 
-        Parameters
-        ----------
-        dt : float
-            Sampling period [s].
+        {{dt_param}}
 
         Returns
         -------
