@@ -88,7 +88,7 @@ print(" ".join(sorted(m for m in sys.modules if m.split(".")[0] in sys.argv[1:]
 HEAVY = ("numpy", "scipy", "control", "matplotlib", "numba")
 LIGHT = {"twoinertia.errors", "twoinertia.params", "twoinertia.limits", "twoinertia._files",
          "twoinertia._blas",
-         "twoinertia.units", "twoinertia._docs"}  # fmt: skip
+         "twoinertia.units", "twoinertia._docs", "twoinertia._plant_docs"}  # fmt: skip
 
 
 def test_building_the_parser_imports_no_numerical_module() -> None:
