@@ -49,7 +49,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from twoinertia import limits
+from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel, kernel_inline
+from twoinertia._plant_docs import PLANT_DOCS
 from twoinertia.blocks import PID, pid_step
 from twoinertia.controller import FAULT_CODE, OUT, ControllerDesign, supervised_step
 from twoinertia.errors import ParameterError, SimulationError
@@ -1051,6 +1053,7 @@ def simulate(
 # --------------------------------------------------------------------------- python-control
 
 
+@fill_doc(PLANT_DOCS)
 def plant_x0(
     params: PlantParams, x0: tuple[float, float, float, float] | None = None
 ) -> np.ndarray:
@@ -1060,9 +1063,7 @@ def plant_x0(
     ----------
     params : PlantParams
         The plant (its backlash decides the initial contact location).
-    x0 : tuple of 4 floats, optional
-        ``(theta_M, theta_L, omega_M, omega_L)`` [rad, rad, rad/s, rad/s];
-        default at rest at the origin.
+    {{x0}}
 
     Returns
     -------
@@ -1072,6 +1073,7 @@ def plant_x0(
     return np.array(initial_state(params, x0)[:5])
 
 
+@fill_doc(PLANT_DOCS)
 def plant_iosystem(params: PlantParams, dt: float = 5e-4, *, name: str = "plant") -> Any:
     """The exact backlash plant as a discrete python-control ``NonlinearIOSystem``.
 
@@ -1082,10 +1084,7 @@ def plant_iosystem(params: PlantParams, dt: float = 5e-4, *, name: str = "plant"
 
     Parameters
     ----------
-    params : PlantParams
-        The plant.
-    dt : float
-        Sampling period [s].
+    {{params_dt}}
     name : str
         System name in interconnections.
 

@@ -73,7 +73,9 @@ import numpy as np
 import scipy.linalg
 
 from twoinertia import model
+from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel, kernel_inline
+from twoinertia._plant_docs import PLANT_DOCS
 from twoinertia.params import ParameterError, PlantParams, check_positive
 
 __all__ = [
@@ -91,6 +93,7 @@ __all__ = [
     "plant_advance",
     "joint_torque",
 ]
+
 
 # Dynamic modes.
 FREE, POS, NEG = 0, 1, 2
@@ -222,15 +225,13 @@ class PlantTables(NamedTuple):
 
 
 @functools.lru_cache(maxsize=256)
+@fill_doc(PLANT_DOCS)
 def plant_tables(params: PlantParams, dt: float = 5e-4) -> PlantTables:
     """The plant's matrix exponentials, dynamics and guards by name (cached, read-only).
 
     Parameters
     ----------
-    params : PlantParams
-        The plant.
-    dt : float
-        Sampling period [s], > 0.
+    {{params_dt}}
 
     Returns
     -------
@@ -308,15 +309,13 @@ def plant_tables(params: PlantParams, dt: float = 5e-4) -> PlantTables:
 
 
 @functools.lru_cache(maxsize=256)
+@fill_doc(PLANT_DOCS)
 def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
     """Precompute the table every compiled plant kernel takes (cached, read-only).
 
     Parameters
     ----------
-    params : PlantParams
-        The plant.
-    dt : float
-        Sampling period [s], > 0.
+    {{params_dt}}
 
     Returns
     -------
@@ -350,6 +349,7 @@ def _rest_state(params: PlantParams) -> np.ndarray:
     return xs
 
 
+@fill_doc(PLANT_DOCS)
 def initial_state(
     params: PlantParams, x0: tuple[float, float, float, float] | None = None
 ) -> np.ndarray:
@@ -359,9 +359,7 @@ def initial_state(
     ----------
     params : PlantParams
         The plant; its eps and contact model decide the initial location.
-    x0 : tuple of 4 floats, optional
-        ``(theta_M, theta_L, omega_M, omega_L)`` [rad, rad, rad/s, rad/s]; defaults
-        to all zeros: at rest in the middle of the dead zone.
+    {{x0}}
 
     Returns
     -------
