@@ -353,6 +353,28 @@ def _command(kind, c, s, y, ref, k, T_Lm, valid):
     return ref[0, k]
 
 
+@kernel_inline
+def _plain_loop(kind, ideal, plain, tab, xs, sc, ss, y, c, s, ref, T_Lm, d_L, T_add, gain, log):
+    """`_run` without servo, delay, fault or extra log; returns (status, last step, events).
+
+    ``ideal``: the controller reads the plant state itself (its first four entries
+    are ``y``'s); ``plain``: unit gain and nothing added to the command (no
+    multiply-add on the loop's critical path, 2 us of BENCH-A).
+    """
+    events = 0
+    yv = xs if ideal else y
+    for k in range(log.shape[1]):
+        if not ideal:
+            sense(sc, ss, xs, y)
+        u = _command(kind, c, s, yv, ref, k, T_Lm[k], 1.0)
+        T_M = u if plain else gain * u + T_add[k]
+        r = log_and_advance(tab, xs, log, k, T_M, T_Lm[k], d_L[k])
+        if r < 0:
+            return -r, k, events
+        events += r
+    return 0, log.shape[1], events
+
+
 @kernel
 def _run(
     kind,
@@ -386,25 +408,24 @@ def _run(
     faulty = fault[0] != 0.0
     if kind != FIG7 and not use_servo and not delay and not faulty:
         # The same loop without the servo, the delay register and the extra log
-        # (BENCH-A's case: 9 us of a 109 us run, measured), and with unit gain
-        # and nothing added, without the multiply-add on the loop's critical
-        # path (2 us more).
+        # (BENCH-A's case: 9 us of a 109 us run, measured).
         plain = gain == 1.0
         for k in range(T_add.shape[0]):
             plain &= T_add[k] == 0.0
-        # Ideal sensing reads the state itself (its first four entries are y's).
         ideal = sc[1] == VEL_IDEAL and sc[0] == 0.0
-        yv = xs if ideal else y
-        for k in range(log.shape[1]):
-            if not ideal:
-                sense(sc, ss, xs, y)
-            u = _command(kind, c, s, yv, ref, k, T_Lm[k], valid)
-            T_M = u if plain else gain * u + T_add[k]
-            r = log_and_advance(tab, xs, log, k, T_M, T_Lm[k], d_L[k])
-            if r < 0:
-                return -r, k, events
-            events += r
-        return 0, log.shape[1], events
+        # With ideal sensing and nothing added to the command (the usual open
+        # simulation), one copy of the loop per controller kind, its conditions
+        # constant: LLVM does not unswitch the loop on them itself (measured 5-8 %
+        # of BENCH-A's kernel).
+        if ideal and plain:
+            if kind == VELOCITY_PI:
+                return _plain_loop(VELOCITY_PI, True, True, tab, xs, sc, ss, y, c, s, ref,
+                                   T_Lm, d_L, T_add, gain, log)  # fmt: skip
+            if kind == TORQUE_INPUT:
+                return _plain_loop(TORQUE_INPUT, True, True, tab, xs, sc, ss, y, c, s, ref,
+                                   T_Lm, d_L, T_add, gain, log)  # fmt: skip
+        return _plain_loop(kind, ideal, plain, tab, xs, sc, ss, y, c, s, ref, T_Lm, d_L, T_add,
+                           gain, log)  # fmt: skip
     for k in range(log.shape[1]):
         if faulty:  # the controller's encoders see xm; the servo reads its own
             valid = inject(fault, fault_state, k, xs, xm)
