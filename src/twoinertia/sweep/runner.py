@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from twoinertia import limits
 from twoinertia.errors import ParameterError
 from twoinertia.sweep.sampling import sample, spread
 from twoinertia.sweep.scenarios import SCENARIOS, ChunkTask, Context, make_context, run_inputs
@@ -330,10 +331,10 @@ def run_sweep(
     -------
     SweepResult
     """
-    if workers is not None and not (isinstance(workers, int) and workers >= 1):
-        raise ParameterError(f"--workers must be an integer >= 1, got {workers!r}")
-    if max_runs is not None and not (isinstance(max_runs, int) and max_runs >= 1):
-        raise ParameterError(f"--max-runs must be an integer >= 1, got {max_runs!r}")
+    if workers is not None:
+        workers = limits.check_count("--workers", workers)
+    if max_runs is not None:
+        max_runs = limits.check_count("--max-runs", max_runs)
     p = plan(spec, max_runs)
     store = SweepStore(out)
     manifest = {
