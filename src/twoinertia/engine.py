@@ -343,6 +343,12 @@ def _command(kind, c, s, y, ref, k, T_Lm, valid):
     """The controller's motor-torque command at sample ``k`` [N m]."""
     if kind == FIG7:
         return supervised_step(c, s, y, ref[0, k], T_Lm, valid)
+    return _open_command(kind, c, s, y, ref, k)
+
+
+@kernel_inline
+def _open_command(kind, c, s, y, ref, k):
+    """`_command` of the controllers that need no load torque and no validity flag."""
     if kind == VELOCITY_PI:
         e = ref[0, k] - y[2]
         u = c[0] * e + c[1] * s[0]
@@ -366,7 +372,7 @@ def _plain_loop(kind, ideal, plain, tab, xs, sc, ss, y, c, s, ref, T_Lm, d_L, T_
     for k in range(log.shape[1]):
         if not ideal:
             sense(sc, ss, xs, y)
-        u = _command(kind, c, s, yv, ref, k, T_Lm[k], 1.0)
+        u = _open_command(kind, c, s, yv, ref, k)  # FIG7 never takes this loop
         T_M = u if plain else gain * u + T_add[k]
         r = log_and_advance(tab, xs, log, k, T_M, T_Lm[k], d_L[k])
         if r < 0:
@@ -414,16 +420,14 @@ def _run(
             plain &= T_add[k] == 0.0
         ideal = sc[1] == VEL_IDEAL and sc[0] == 0.0
         # With ideal sensing and nothing added to the command (the usual open
-        # simulation), one copy of the loop per controller kind, its conditions
-        # constant: LLVM does not unswitch the loop on them itself (measured 5-8 %
-        # of BENCH-A's kernel).
+        # simulation) a copy of the loop with these two conditions constant:
+        # LLVM does not unswitch the loop on them itself. Measured: 4-8 % of
+        # BENCH-A's kernel, for about 6 s more of the first compilation of each
+        # signature of this kernel; a copy per controller kind gained nothing
+        # more and cost 17 s.
         if ideal and plain:
-            if kind == VELOCITY_PI:
-                return _plain_loop(VELOCITY_PI, True, True, tab, xs, sc, ss, y, c, s, ref,
-                                   T_Lm, d_L, T_add, gain, log)  # fmt: skip
-            if kind == TORQUE_INPUT:
-                return _plain_loop(TORQUE_INPUT, True, True, tab, xs, sc, ss, y, c, s, ref,
-                                   T_Lm, d_L, T_add, gain, log)  # fmt: skip
+            return _plain_loop(kind, True, True, tab, xs, sc, ss, y, c, s, ref, T_Lm, d_L,
+                               T_add, gain, log)  # fmt: skip
         return _plain_loop(kind, ideal, plain, tab, xs, sc, ss, y, c, s, ref, T_Lm, d_L, T_add,
                            gain, log)  # fmt: skip
     for k in range(log.shape[1]):
