@@ -248,6 +248,8 @@ CLI_CASES: list[tuple[str, list[str], str]] = [
     ("run-out-nodir", ["run", "fig09_sine_invdz", "--out", "nodir/x.csv"], "nodir"),
     ("run-plot-dir", ["run", "fig09_sine_invdz", "--plot", "{d}/adir.png"], "directory"),
     ("reproduce-out-file", ["reproduce", "--out", "{d}/table1.toml"], "--out"),
+    ("reproduce-workers-0", ["reproduce", "--workers", "0", "--out", "rep"], "workers"),
+    ("reproduce-workers-text", ["reproduce", "--workers", "two", "--out", "rep"], "--workers"),
     (
         "identify-plot-xyz",
         ["identify", "frf", "{d}/good.csv", "--plot", "x.xyz"],

@@ -15,6 +15,7 @@ from typing import Any
 from twoinertia import limits
 from twoinertia.cli._common import (
     Command,
+    add_int,
     add_json,
     add_params,
     atomic_open,
@@ -322,11 +323,10 @@ def _reproduce_options(p: argparse.ArgumentParser) -> None:
     add_params(p)
     add_json(p, "print one JSON object: the claims, the cases' metrics, the report's paths")
     p.add_argument("--strict", action="store_true", help="exit with code 1 when a claim fails")
-    p.add_argument(
+    add_int(
+        p,
         "--workers",
-        type=int,
-        metavar="N",
-        help="processes running the cases and figures (default: the CPUs available;"
+        "processes running the cases and figures (default: the CPUs available;"
         " one on the first run, which compiles the kernels)",
     )
 
