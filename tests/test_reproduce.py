@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import json
 import multiprocessing
-import os
+import re
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -17,6 +20,7 @@ from twoinertia.scenarios import CASES, CLAIMS
 from twoinertia.scenarios.fig07 import loop_reports
 
 PNG = b"\x89PNG\r\n\x1a\n"
+SUBPROCESS_TIMEOUT_S = 300  # s, a fresh interpreter loading the kernels
 METRIC_NAMES = (
     "rms_error_Nm",
     "max_error_after_reversal_Nm",
@@ -123,11 +127,38 @@ def test_report_page_renders_every_figure_in_headless_chromium(run, tmp_path: Pa
 
 
 # Cases and figures run in forked workers (reproduce(workers=...)). Reference: the
-# same selection run in this process, workers=1; metrics and files must be equal.
+# same selection run in one process, workers=1; metrics and files must be equal.
+# Each run is in a fresh interpreter: reproduce forks only from a single-threaded
+# process, and a test worker may hold threads other tests left (dask's, say).
 _THREE_TASKS = ["fig06_backlash", "fig11_step_bench", "fig16_models"]
 _needs_fork = pytest.mark.skipif(
-    rp._worker_count(2, 2) != 2, reason="needs the fork start method and a single thread"
+    not sys.platform.startswith("linux") or "fork" not in multiprocessing.get_all_start_methods(),
+    reason="needs the fork start method",
 )
+_PRELUDE = f"""
+import json, multiprocessing, os, sys
+import twoinertia.reproduce as rp
+from twoinertia.reproduce import reproduce
+ONLY = {_THREE_TASKS!r}
+"""
+
+
+def _in_fresh_python(script: str, tmp_path: Path) -> dict:
+    """Run ``_PRELUDE + script`` in a new interpreter (cwd ``tmp_path``); its printed JSON."""
+    proc = subprocess.run(
+        [sys.executable, "-c", _PRELUDE + textwrap.dedent(script)],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=SUBPROCESS_TIMEOUT_S,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _metrics(out: Path) -> dict:
+    return json.loads((out / "metrics.json").read_text())
 
 
 def test_tasks_keep_the_cases_of_a_figure_together() -> None:
@@ -150,60 +181,81 @@ def test_tasks_keep_the_cases_of_a_figure_together() -> None:
 
 @_needs_fork
 def test_workers_give_the_results_and_files_of_one_process(tmp_path: Path) -> None:
-    here = reproduce(tmp_path / "one", only=_THREE_TASKS, workers=1)
-    calls: list[tuple[int, int, str]] = []
-    there = reproduce(
-        tmp_path / "three",
-        only=_THREE_TASKS,
-        workers=3,
-        progress=lambda d, t, msg: calls.append((d, t, msg)),
+    out = _in_fresh_python(
+        """
+        reproduce("one", only=ONLY, workers=1)
+        calls = []
+        there = reproduce("three", only=ONLY, workers=3, progress=lambda d, t, m: calls.append(d))
+        print(json.dumps({"calls": calls, "processes": there["meta"]["processes"],
+                          "left": len(multiprocessing.active_children())}))
+        """,
+        tmp_path,
     )
+    assert out == {"calls": list(range(1, 3 + 3 + 2)), "processes": 3, "left": 0}
     pngs = sorted(p.name for p in (tmp_path / "one").glob("*.png"))
     assert pngs == ["fig06.png", "fig11.png", "fig16.png"]
     for name in pngs:
         assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "three" / name).read_bytes()
-    assert here["cases"] == there["cases"]
-    assert here["claims"] == there["claims"]
+    here, there = (
+        json.loads((tmp_path / d / "metrics.json").read_text()) for d in ["one", "three"]
+    )
+    for key in ("cases", "claims", "settings", "discrepancies"):
+        assert here[key] == there[key], key
     assert list(there["cases"]) == _THREE_TASKS  # in the selection's order
-    assert there["meta"]["processes"] == 3
-    assert [c[0] for c in calls] == list(range(1, 3 + 3 + 2))  # every step reported once
-    assert multiprocessing.active_children() == []
 
 
 @_needs_fork
-def test_a_task_failing_in_a_worker_is_raised_here(tmp_path: Path, monkeypatch) -> None:
-    # The worker fails only after this process has taken its task (an event, not a
+def test_a_task_failing_in_a_worker_is_raised_here(tmp_path: Path) -> None:
+    # The worker fails only after the parent has taken its task (an event, not a
     # delay), so the failure is the worker's, deterministically.
-    parent, taken = os.getpid(), multiprocessing.get_context("fork").Event()
-    run_task = rp._run_task
+    out = _in_fresh_python(
+        """
+        parent, taken = os.getpid(), multiprocessing.get_context("fork").Event()
+        run_task = rp._run_task
 
-    def run_or_fail(task, params, out, report):
-        if os.getpid() == parent:
-            assert taken.wait(timeout=120)
-            return run_task(task, params, out, report)
-        taken.set()
-        raise ValueError("broken case in the worker")
+        def run_or_fail(task, params, out, report):
+            if os.getpid() == parent:
+                assert taken.wait(timeout=120)
+                return run_task(task, params, out, report)
+            taken.set()
+            raise ValueError("broken case in the worker")
 
-    monkeypatch.setattr(rp, "_run_task", run_or_fail)
-    with pytest.raises(RuntimeError, match="(?s)worker process.*broken case in the worker"):
-        reproduce(tmp_path, only=_THREE_TASKS[:2], workers=2)
-    assert multiprocessing.active_children() == []
+        rp._run_task = run_or_fail
+        try:
+            reproduce("r", only=ONLY[:2], workers=2)
+            error = None
+        except RuntimeError as exc:
+            error = str(exc)
+        print(json.dumps({"error": error, "left": len(multiprocessing.active_children())}))
+        """,
+        tmp_path,
+    )
+    assert re.search("(?s)worker process.*ValueError: broken case in the worker", out["error"])
+    assert out["left"] == 0
 
 
 @_needs_fork
-def test_a_task_failing_here_still_collects_the_workers(tmp_path: Path, monkeypatch) -> None:
-    parent = os.getpid()
-    run_task = rp._run_task
+def test_a_task_failing_here_still_collects_the_workers(tmp_path: Path) -> None:
+    out = _in_fresh_python(
+        """
+        parent, run_task = os.getpid(), rp._run_task
 
-    def fail_here(task, params, out, report):
-        if os.getpid() == parent:
-            raise ValueError("broken case here")
-        return run_task(task, params, out, report)
+        def fail_here(task, params, out, report):
+            if os.getpid() == parent:
+                raise ValueError("broken case here")
+            return run_task(task, params, out, report)
 
-    monkeypatch.setattr(rp, "_run_task", fail_here)
-    with pytest.raises(ValueError, match="broken case here"):
-        reproduce(tmp_path, only=_THREE_TASKS, workers=2)
-    assert multiprocessing.active_children() == []
+        rp._run_task = fail_here
+        try:
+            reproduce("r", only=ONLY, workers=2)
+            error = None
+        except ValueError as exc:
+            error = str(exc)
+        print(json.dumps({"error": error, "left": len(multiprocessing.active_children())}))
+        """,
+        tmp_path,
+    )
+    assert out == {"error": "broken case here", "left": 0}
 
 
 def test_workers_must_be_a_positive_integer(tmp_path: Path) -> None:
