@@ -179,6 +179,18 @@ def test_tasks_keep_the_cases_of_a_figure_together() -> None:
     }  # linked by fig12_13, fig14 and fig17_18
 
 
+def test_shared_tasks_start_with_the_largest() -> None:
+    # Reference: the same registry; the sine task draws three figures, the most of any.
+    tasks = rp._tasks(list(CASES), FIGURES)
+    order = rp._largest_first(tasks)
+    assert sorted(order, key=tasks.index) == tasks  # a permutation
+    assert {f.id for f in order[0].figures} == {"fig12_13", "fig14", "fig17_18"}
+    sizes = [(len(t.figures), len(t.cases)) for t in order]
+    assert sizes == sorted(sizes, reverse=True)
+    ones = [t for t in order if (len(t.figures), len(t.cases)) == (1, 1)]
+    assert ones == [t for t in tasks if t in ones]  # ties keep the case order
+
+
 @_needs_fork
 def test_workers_give_the_results_and_files_of_one_process(tmp_path: Path) -> None:
     out = _in_fresh_python(

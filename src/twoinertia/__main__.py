@@ -1,7 +1,5 @@
-"""``python -m twoinertia`` runs the command-line interface."""
+"""``python -m twoinertia`` runs the command-line interface (`twoinertia.cli.run`)."""
 
-import sys
+from twoinertia.cli import run
 
-from twoinertia.cli import main
-
-sys.exit(main())
+run()

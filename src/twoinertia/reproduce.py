@@ -194,6 +194,15 @@ def _tasks(names: Sequence[str], figures: Sequence[PaperFigure]) -> list[_Task]:
     ]
 
 
+def _largest_first(tasks: Sequence[_Task]) -> list[_Task]:
+    """``tasks`` by size, largest first, ties in their order.
+
+    The size is a task's figures, then its cases: drawing and encoding a
+    figure (0.1-0.4 s) costs more than a case of the paper (0.01-0.2 s).
+    """
+    return sorted(tasks, key=lambda t: (-len(t.figures), -len(t.cases)))
+
+
 Report = Callable[[str, str], None]
 """``report(kind, message)``: kind ``"started"`` (a case, by name) or ``"done"``."""
 
@@ -223,9 +232,9 @@ def _run_all(
 ) -> tuple[dict[str, CaseResult], dict[str, Path]]:
     """Every task once: here, or shared with ``n_proc - 1`` forked children.
 
-    Each process takes the next task from a shared counter (the largest come
-    first: `twoinertia.scenarios.CASES` lists the identification and design
-    cases first). What the parent has loaded (the modules, the base design,
+    Each process takes the next task from a shared counter, the largest
+    first (`_largest_first`), so that no process is left with a long task
+    at the end while the other waits. What the parent has loaded (the modules, the base design,
     matplotlib and its fonts) the children inherit; each child sends its
     progress as it goes and, at the end, its results (pickled) and paths.
     A child's failure is raised here with its traceback.
@@ -242,6 +251,7 @@ def _run_all(
 
     base_design(params)  # every closed-loop case's controller: computed once, inherited
     warm_up()
+    tasks = _largest_first(tasks)
     ctx = multiprocessing.get_context("fork")
     counter = ctx.Value("i", 0)
 

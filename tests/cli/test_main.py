@@ -1,4 +1,4 @@
-"""The command line's frame (`twoinertia.cli.main`): commands, help, errors, exit codes, pipes.
+"""The command line's frame (`twoinertia.cli.main`, `run`): commands, errors, exit codes, pipes.
 
 The references are the contract written in `twoinertia.cli`'s docstring: the
 command list typed here, exit codes 0 / 1 / 2 / 130, one line on stderr, and a
@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import argparse
 import importlib.metadata
+import json
 import os
 import runpy
 import shlex
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -105,10 +107,10 @@ def test_building_the_parser_imports_no_numerical_module() -> None:
     }
 
 
-def test_console_script_is_main() -> None:
+def test_console_script_is_run() -> None:
     (ep,) = [e for e in importlib.metadata.entry_points(group="console_scripts")
              if e.name == "twoinertia"]  # fmt: skip
-    assert ep.load() is main
+    assert ep.load() is twoinertia.cli.run
 
 
 @pytest.mark.parametrize("path", [p for p, _ in _leaves()], ids=" ".join)
@@ -235,3 +237,49 @@ def test_closed_pipe_ends_quietly() -> None:
         os.close(w)
     assert proc.returncode == 0
     assert proc.stderr == ""
+
+
+def test_script_exit_keeps_output_code_and_exit_handlers(tmp_path: Path) -> None:
+    # `twoinertia.cli.run` (the console script) leaves through os._exit after the exit
+    # handlers and a flush: the piped stdout must be whole, the code main's, and an
+    # atexit handler must still have run.
+    marker = tmp_path / "atexit.txt"
+    script = (
+        "import atexit, sys\n"
+        "marker = sys.argv[1]\n"
+        "atexit.register(lambda: open(marker, 'w').write('ran'))\n"
+        "sys.argv = ['twoinertia', *sys.argv[2:]]\n"
+        "from twoinertia.cli import run\n"
+        "run()\n"
+    )
+    ok = subprocess.run(
+        [sys.executable, "-c", script, str(marker), "list", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=SUBPROCESS_TIMEOUT_S,
+        check=False,
+    )
+    assert ok.returncode == 0, ok.stderr
+    listed = subprocess.run(  # the same command through `main`, returning normally
+        [
+            sys.executable,
+            "-c",
+            "import sys; from twoinertia.cli import main; sys.exit(main(['list', '--json']))",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=SUBPROCESS_TIMEOUT_S,
+        check=True,
+    )
+    assert ok.stdout == listed.stdout
+    assert json.loads(ok.stdout)
+    assert marker.read_text() == "ran"
+    bad = subprocess.run(
+        [sys.executable, "-c", script, str(marker), "list", "--no-such-flag"],
+        capture_output=True,
+        text=True,
+        timeout=SUBPROCESS_TIMEOUT_S,
+        check=False,
+    )
+    assert bad.returncode == 2
+    assert "--no-such-flag" in bad.stderr

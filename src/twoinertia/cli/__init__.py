@@ -28,6 +28,7 @@ written, a bad option), as one line ``twoinertia: error: ...``; 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import os
 import sys
@@ -43,7 +44,7 @@ from twoinertia import limits  # noqa: E402
 from twoinertia.cli import analyze, cases, design, export, ident, sweep  # noqa: E402
 from twoinertia.errors import TwoInertiaError  # noqa: E402
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "main", "run"]
 
 PROG = "twoinertia"
 
@@ -140,3 +141,26 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+
+
+def run() -> None:
+    """The ``twoinertia`` script: `main`, then exit without tearing the interpreter down.
+
+    Once a command is done, finalizing the interpreter (freeing every module
+    and object numpy, scipy, numba and matplotlib made) takes 0.2-0.4 s, as
+    long as a whole ``design`` and about a tenth of a warm ``reproduce``. So
+    the script runs the exit handlers (`atexit`: `weakref.finalize`, logging,
+    multiprocessing, Dask's cluster), flushes stdout and stderr, and ends the
+    process with `os._exit`. Every file the commands write is closed by then
+    (`twoinertia._files.atomic_write`). `main` itself returns normally, for
+    tests and embedding; ``--debug`` tracebacks exit the usual way.
+    """
+    code = main()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing left to say
+            if stream is sys.stdout:
+                _quiet_stdout()
+    os._exit(code)
