@@ -18,6 +18,9 @@ Measured in one run, each against a baseline timed in the same run:
   imports, writing) read from the command's last progress line; the same ratio
   of CPU times (user + system, the worker processes included) is given too, as
   it depends less on the load of a shared machine;
+* whether the package's modules have byte code on disk (without it, as in an
+  editable install under ``PYTHONDONTWRITEBYTECODE=1``, each start compiles
+  them: the README's numbers are measured after ``pip install .``);
 * the ``duplicates`` command's count of pairs of repeated code in ``src/``
   (target <= 5).
 
@@ -134,6 +137,20 @@ def reproduce_times(runs: int, baseline: Callable[[], object], per_round: int) -
     }
 
 
+def bytecode_cached() -> bool:
+    """Whether the installed package's modules have byte code on disk (``__pycache__``).
+
+    ``pip install .`` compiles it; an editable install under
+    ``PYTHONDONTWRITEBYTECODE=1`` has none, and every start then compiles
+    the package's modules again (0.1-0.2 s more for ``reproduce``).
+    """
+    code = (
+        "import importlib.util, os, twoinertia.reproduce as m; "
+        "print(os.path.exists(importlib.util.cache_from_source(m.__file__)))"
+    )
+    return _wall([sys.executable, "-c", code])[1].stdout.strip() == "True"
+
+
 def duplicate_pairs(src: Path) -> tuple[int | None, str]:
     """The number of pairs the ``duplicates`` command reports for ``src``, and its first line."""
     exe = shutil.which("duplicates")
@@ -162,6 +179,12 @@ def run(runs: int, reproduce_runs: int, log: Callable[[str], None]) -> dict[str,
     res["help_ratio"] = res["help_s"] / res["import_numpy_s"]
     res["heavy_imports"] = heavy_imports()
     log(f"importtime: {res['heavy_imports']}")
+    res["bytecode_cached"] = bytecode_cached()
+    if not res["bytecode_cached"]:
+        log(
+            "warning: twoinertia has no byte code on disk (an editable install with "
+            "PYTHONDONTWRITEBYTECODE?): each start compiles it; measure after `pip install .`"
+        )
     res["reproduce"] = reproduce_times(reproduce_runs, run_python_rk4, runs)
     res["rk4_baseline_s"] = res["reproduce"].pop("baseline_s")
     res["rk4_baseline_cpu_s"] = res["reproduce"].pop("baseline_cpu_s")
@@ -227,6 +250,11 @@ def format_table(r: dict[str, Any]) -> str:
                 f"  of which cases and figures ({rep['processes']} processes), rest",
                 f"{rep['work_s']:.2f}, {rep['rest_s']:.2f} s",
                 "(rest: interpreter start, imports, writing)",
+            ),
+            row(
+                "  byte code of twoinertia on disk",
+                "yes" if r["bytecode_cached"] else "NO",
+                "(without it every start compiles the package: measure after `pip install .`)",
             ),
             row(
                 "duplicates in src/",
