@@ -64,7 +64,7 @@ from twoinertia.engine import LoadServo, Trace, n_steps, simulate
 from twoinertia.faults import Fault
 from twoinertia.limits import check_seed
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
-from twoinertia.sensors import SensorConfig
+from twoinertia.sensors import PAPER_ENCODER_BITS, SensorConfig
 
 __all__ = ["BenchConfig", "BenchRun", "bench_run", "run_bench"]
 
@@ -76,7 +76,8 @@ class BenchConfig:
     Parameters
     ----------
     encoder_bits : int
-        Encoder resolution on both sides [bits per revolution]. Paper: 20.
+        Encoder resolution on both sides [bits per revolution]; the paper's
+        `twoinertia.sensors.PAPER_ENCODER_BITS` (20).
     delay : bool
         One-sample computation delay.
     torque_sensor_cutoff_Hz : float
@@ -93,7 +94,7 @@ class BenchConfig:
         A sensor fault injected into the run (`twoinertia.faults`); None: none.
     """
 
-    encoder_bits: int = 20
+    encoder_bits: int = PAPER_ENCODER_BITS
     delay: bool = True
     torque_sensor_cutoff_Hz: float = 500.0
     torque_sensor_noise_Nm: float = 0.01

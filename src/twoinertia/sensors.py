@@ -42,12 +42,18 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "DEFAULT_VELOCITY_CUTOFF_HZ",
+    "PAPER_ENCODER_BITS",
     "SensorConfig",
     "VelocityEstimator",
     "quantize",
     "quantize_angles",
     "sense",
 ]
+
+PAPER_ENCODER_BITS = 20
+"""The bench's encoders, both sides [bits per revolution]: "20 bit high resolution
+encoders" (Section V), 6.0e-6 rad a count; the default of the simulated bench, its
+supervisor and the identification experiments."""
 
 _DT_PARAM = "Parameters\n----------\ndt : float\n    Sampling period [s]."
 _DOCS = {
@@ -210,7 +216,7 @@ class SensorConfig:
     ----------
     encoder_bits : int or None
         Encoder resolution in bits per revolution (both sides); None = ideal
-        angles. The paper's bench has 20 bits (6.0e-6 rad per count).
+        angles. The paper's bench has `PAPER_ENCODER_BITS` (20, 6.0e-6 rad per count).
     velocity : {'ideal', 'backward', 'pseudo'}
         How omega_M, omega_L are obtained (`VelocityEstimator`).
     velocity_cutoff_Hz : float

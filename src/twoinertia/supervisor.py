@@ -88,10 +88,11 @@ reaches the controller once).
 Defaults: ``omega_max = 1000 rad/s`` (about 9500 rpm, above the rated speed of
 servo motors of this size; the fastest case of the paper's reproduction, the
 free-load step of Fig. 8, reaches 99 rad/s); ``encoder_bits = 20`` (the
-bench's); ``count_margin = 4``; ``model_error = 0.5``; ``friction_Nm = 0.1``
-(twenty times the bench's motor-torque noise); ``hold_s = 10 ms``;
-``ramp_s = 50 ms`` (3.5 periods of the 69 Hz resonance: the ramp's residual
-vibration is about ``1/(pi f_r ramp_s) = 9 %`` of a torque step's).
+bench's, `twoinertia.sensors.PAPER_ENCODER_BITS`); ``count_margin = 4``;
+``model_error = 0.5``; ``friction_Nm = 0.1`` (twenty times the bench's
+motor-torque noise); ``hold_s = 10 ms``; ``ramp_s = 50 ms`` (3.5 periods of
+the 69 Hz resonance: the ramp's residual vibration is about
+``1/(pi f_r ramp_s) = 9 %`` of a torque step's).
 """
 
 from __future__ import annotations
@@ -109,6 +110,7 @@ from twoinertia._jit import kernel_inline
 from twoinertia.blocks import Layout
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams, check_nonnegative, check_positive
+from twoinertia.sensors import PAPER_ENCODER_BITS
 
 __all__ = [
     "MEANING",
@@ -275,7 +277,7 @@ class Supervisor:
 
     enabled: bool = True
     omega_max: float = 1000.0
-    encoder_bits: int = 20
+    encoder_bits: int = PAPER_ENCODER_BITS
     count_margin: int = 4
     model_error: float = 0.5
     friction_Nm: float = 0.1
