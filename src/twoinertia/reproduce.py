@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any
 from twoinertia import limits
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.scenarios import CASES, CaseResult, base_design, check_claims, discrepancies
+from twoinertia.scenarios.claims import LABELS
 
 if TYPE_CHECKING:
     from twoinertia.plots.registry import PaperFigure
@@ -48,19 +49,19 @@ __all__ = ["reproduce"]
 Progress = Callable[[int, int, str], None]
 
 
-_MARGINS = {  # fig07_loops metric -> (row of the design table, unit)
-    "Ms_velocity": ("Ms velocity loop (criterion)", "-"),
-    "Ms_jtc": ("Ms torque loop, JTC (criterion)", "-"),
-    "Ms_ltc": ("Ms torque loop, LTC (criterion)", "-"),
-    "jtc_bench_gain_margin_dB": ("gain margin at T_M, JTC, bench loop", "dB"),
-    "jtc_bench_phase_margin_deg": ("phase margin at T_M, JTC, bench loop", "deg"),
-    "ltc_bench_gain_margin_dB": ("gain margin at T_M, LTC, bench loop", "dB"),
-    "ltc_bench_phase_margin_deg": ("phase margin at T_M, LTC, bench loop", "deg"),
-    "step_overshoot_bench_pct": ("1 N m step overshoot, bench loop", "%"),
-    "step_overshoot_ideal_pct": ("1 N m step overshoot, ideal loop", "%"),
-    "step_settling_bench_s": ("1 N m step settling time (2 %), bench loop", "s"),
-    "step_peak_T_M_bench_Nm": ("1 N m step peak |T_M|, bench loop", "N m"),
-}
+_DESIGN_ROWS = (  # the fig07_loops metrics of the design table, in order (names: LABELS)
+    "Ms_velocity",
+    "Ms_jtc",
+    "Ms_ltc",
+    "jtc_bench_gain_margin_dB",
+    "jtc_bench_phase_margin_deg",
+    "ltc_bench_gain_margin_dB",
+    "ltc_bench_phase_margin_deg",
+    "step_overshoot_bench_pct",
+    "step_overshoot_ideal_pct",
+    "step_settling_bench_s",
+    "step_peak_T_M_bench_Nm",
+)
 
 
 def _design_table(
@@ -68,7 +69,7 @@ def _design_table(
 ) -> dict[str, tuple[float, str]]:
     """The gains, and the design's margins and step when ``fig07_loops`` ran (its metrics)."""
     d = base_design(params)
-    margins = {row: (loops[k], unit) for k, (row, unit) in _MARGINS.items()} if loops else {}
+    margins = {LABELS[k][0]: (loops[k], LABELS[k][1]) for k in _DESIGN_ROWS} if loops else {}
     return {
         "dt": (d.dt, "s"),
         "f_vel_Hz (velocity P bandwidth)": (d.f_vel_Hz, "Hz"),

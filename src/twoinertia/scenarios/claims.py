@@ -212,8 +212,21 @@ LABELS: dict[str, tuple[str, str]] = {
     "peak_motor_torque_at_reversal_Nm": ("peak |T_M| at reversals", "N m"),
     "peak_motor_torque_Nm": ("peak |T_M|", "N m"),
     "transient_rms_error_Nm": ("transient RMS error", "N m"),
+    # fig07_loops: the design against its criteria, as the report's design table shows it
+    "Ms_velocity": ("Ms velocity loop (criterion)", "-"),
+    "Ms_jtc": ("Ms torque loop, JTC (criterion)", "-"),
+    "Ms_ltc": ("Ms torque loop, LTC (criterion)", "-"),
+    "jtc_bench_gain_margin_dB": ("gain margin at T_M, JTC, bench loop", "dB"),
+    "jtc_bench_phase_margin_deg": ("phase margin at T_M, JTC, bench loop", "deg"),
+    "ltc_bench_gain_margin_dB": ("gain margin at T_M, LTC, bench loop", "dB"),
+    "ltc_bench_phase_margin_deg": ("phase margin at T_M, LTC, bench loop", "deg"),
+    "step_overshoot_bench_pct": ("1 N m step overshoot, bench loop", "%"),
+    "step_overshoot_ideal_pct": ("1 N m step overshoot, ideal loop", "%"),
+    "step_settling_bench_s": ("1 N m step settling time (2 %), bench loop", "s"),
+    "step_peak_T_M_bench_Nm": ("1 N m step peak |T_M|, bench loop", "N m"),
 }
-"""How the evidence names a metric, and its unit."""
+"""How the evidence and the report's design table (`twoinertia.reproduce`) name a metric,
+and its unit."""
 
 
 def _compare(
