@@ -222,6 +222,10 @@ def _coerce(case: str, key: str, value: Any, default: Any) -> Any:
 class Case:
     """A named, parameterised reproduction of (part of) a paper figure.
 
+    `run` checks the overrides against ``defaults`` (`settings`) and calls
+    ``runner`` on the plant; ``twoinertia run NAME`` runs one case, ``twoinertia
+    reproduce`` those of `twoinertia.scenarios.CASES` (all, or its ``--only``).
+
     Parameters
     ----------
     name : str

@@ -82,16 +82,22 @@ class Plan:
         return math.ceil(self.runs.size / self.chunk_size)
 
     def chunk(self, index: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Run numbers and parameter values of a chunk.
+        """Run numbers and parameter values of chunk ``index``.
+
+        Chunk ``index`` holds the entries ``index * chunk_size`` up to, not including,
+        ``(index + 1) * chunk_size`` of ``runs``; the last chunk holds what remains.
 
         Parameters
         ----------
         index : int
-            Chunk number.
+            Chunk number, ``0 <= index < n_chunks``.
 
         Returns
         -------
-        (ndarray, dict of str to ndarray)
+        runs : ndarray of int64
+            Its run numbers.
+        values : dict of str to ndarray
+            Each swept parameter's value for each of those runs.
         """
         sl = slice(index * self.chunk_size, (index + 1) * self.chunk_size)
         return self.runs[sl], {k: v[sl] for k, v in self.values.items()}
@@ -153,7 +159,8 @@ def compute_chunk(task: ChunkTask) -> dict[str, np.ndarray]:
     Parameters
     ----------
     task : ChunkTask
-        The chunk.
+        The chunk's run numbers and swept values, and the sweep's resolved
+        `Context`; its scenario (`twoinertia.sweep.scenarios.SCENARIOS`) runs it.
 
     Returns
     -------

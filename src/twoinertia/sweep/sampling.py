@@ -65,7 +65,8 @@ def sample(spec: SweepSpec) -> dict[str, np.ndarray]:
     Parameters
     ----------
     spec : SweepSpec
-        The sweep.
+        The sweep: its ``axes``, ``sampling`` and, for random and LHS sampling,
+        ``n`` and ``seed`` (module docstring).
 
     Returns
     -------

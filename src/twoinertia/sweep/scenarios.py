@@ -247,6 +247,9 @@ class SweepScenario:
 class Context:
     """What every run of a sweep starts from, resolved once on the client and sent to workers.
 
+    `make_context` builds it from the scenario's defaults and the spec's fixed
+    settings; `run_inputs` applies one run's swept values to its plant and design.
+
     Attributes
     ----------
     scenario : str
@@ -315,7 +318,8 @@ class ChunkTask:
     Attributes
     ----------
     index : int
-        Chunk number.
+        Chunk number, >= 0 (`twoinertia.sweep.runner.Plan.chunk`); the client writes
+        its results to `twoinertia.sweep.store.SweepStore.chunk_path` of it.
     context : Context
         The resolved starting point.
     runs : ndarray of int64

@@ -117,7 +117,11 @@ def parse_quantity(
 
 @dataclass(frozen=True)
 class Axis:
-    """One swept parameter.
+    """One swept parameter: an entry of the spec's ``[parameters]`` table.
+
+    Either explicit ``values`` (grid sampling only) or the range ``low`` to
+    ``high``, with ``points`` on a grid; `twoinertia.sweep.sampling` turns the
+    axes into the runs' values.
 
     Attributes
     ----------

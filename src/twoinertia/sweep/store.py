@@ -51,12 +51,13 @@ class SweepStore:
         return self.out / MANIFEST
 
     def chunk_path(self, index: int) -> Path:
-        """File of a chunk.
+        """``DIR/part-NNNNN.parquet``: where chunk ``index`` is written (`write_chunk`).
 
         Parameters
         ----------
         index : int
-            Chunk number.
+            Chunk number, >= 0 (`twoinertia.sweep.runner.Plan.chunk`), zero-padded to
+            five digits in the name, as `done` reads it back.
 
         Returns
         -------
