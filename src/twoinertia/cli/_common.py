@@ -132,13 +132,13 @@ class Command:
 
 @fill_doc(_DOCS)
 def add_json(p: argparse.ArgumentParser, what: str = "print one JSON object (SI units)") -> None:
-    """Add ``--json``.
+    """Add ``--json``: the command prints one JSON object (`print_json`) instead of text.
 
     Parameters
     ----------
     {{p}}
     what : str
-        Help text.
+        The flag's help: what that object holds.
     """
     p.add_argument("--json", action="store_true", help=what)
 

@@ -210,6 +210,10 @@ def run_run(args: argparse.Namespace) -> int:
 def run_reproduce(args: argparse.Namespace) -> int:
     """Run the cases, check the claims, write the report; list the claims.
 
+    Progress goes to stderr. While the kernels are not yet in numba's cache the
+    cases run in one process unless ``--workers`` is given (two processes would
+    compile the same kernels and write the cache's index over each other).
+
     Parameters
     ----------
     args : argparse.Namespace

@@ -170,6 +170,10 @@ def run_identify_frf(args: argparse.Namespace) -> int:
 def run_identify_backlash(args: argparse.Namespace) -> int:
     """Identify the dead-zone half-width eps of a log; print every method's estimate.
 
+    The headline eps is ``--method``'s (`twoinertia.ident.identify_backlash`;
+    ``contact``, the default when ``--params`` gives the motor-side model, is refused
+    without it), printed with its 95 % CI and the spread of single traversals.
+
     Parameters
     ----------
     args : argparse.Namespace
