@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from twoinertia._docs import fill_doc
 from twoinertia.plots.style import FOURTH, MAIN, OTHER, REF, SHARED_X, THIRD, subplots
 from twoinertia.scenarios.base import TRANSIENT_WINDOW_S
 
@@ -46,6 +47,14 @@ COHERENCE_MIN = 0.9
 """Coherence below which the bench FRF estimate is not drawn (Figs. 4-5)."""
 ZOOM_S = (0.95, 1.10)
 """Zoom window [s] around the reversal at 1.0 s of the 2 Hz sine (Figs. 12(b), 13(b), 18)."""
+
+_DOCS = {
+    "ax": """
+        ax : Axes, optional
+            Where to draw (default: a new figure).
+        """,
+}
+"""Documentation the one-panel figures share (`twoinertia._docs.fill_doc`)."""
 
 
 def _title(ax: Axes, text: str) -> None:
@@ -153,27 +162,18 @@ def plot_fig06(bl: CaseResult, *, ax: AxesLike = None) -> Figure:
     ax2.plot(t, 1e3 * d["dtheta_measured_rad"], label="theta_M - theta_L (encoders)", **MAIN)
     for sign in (1, -1):
         ax2.axhline(sign * eps, label="+-eps (true)" if sign > 0 else None, **REF)
-    for i, (t1, t2) in enumerate(zip(d["t1_s"], d["t2_s"], strict=True)):
-        first = i == 0
-        ax2.axvline(
-            t1,
-            color="tab:red",
-            linestyle="--",
-            linewidth=0.8,
-            label="t1 separation" if first else None,
-        )
-        ax2.axvline(
-            t2,
-            color="tab:green",
-            linestyle="-.",
-            linewidth=0.8,
-            label="t2 contact" if first else None,
-        )
+    events = (("tab:red", "--", "t1 separation"), ("tab:green", "-.", "t2 contact"))
+    for i, times in enumerate(zip(d["t1_s"], d["t2_s"], strict=True)):
+        for t_k, (color, linestyle, label) in zip(times, events, strict=True):
+            ax2.axvline(
+                t_k, color=color, linestyle=linestyle, linewidth=0.8, label=None if i else label
+            )
     title = f"identified eps = {bl.metrics['eps_identified_mrad']:.3f} mrad (true {eps:.1f} mrad)"
     _finish(ax2, title, "torsion angle [mrad]")
     return fig
 
 
+@fill_doc(_DOCS)
 def plot_fig08(free: CaseResult, servo: CaseResult, *, ax: AxesLike = None) -> Figure:
     """Fig. 8: step responses without (blue) and with (red) the load-side servo.
 
@@ -181,8 +181,7 @@ def plot_fig08(free: CaseResult, servo: CaseResult, *, ax: AxesLike = None) -> F
     ----------
     free, servo : CaseResult
         ``fig08_step_free`` and ``fig08_step_servo``.
-    ax : Axes, optional
-        Where to draw (default: a new figure).
+    {{ax}}
     """
     fig, axes = subplots(ax, (1, 1), (8, 4))
     a = axes[0, 0]
@@ -202,6 +201,9 @@ def plot_fig08(free: CaseResult, servo: CaseResult, *, ax: AxesLike = None) -> F
 
 def plot_fig08_bandwidth(sweep: CaseResult, *, ax: AxesLike = None) -> Figure:
     """Overshoot and transient RMS error of the Fig. 8 step against the velocity-loop bandwidth.
+
+    One point per bandwidth the case swept, without and with the load-side servo;
+    the vertical line marks the default design's ``f_vel``.
 
     Parameters
     ----------
@@ -288,6 +290,7 @@ def plot_fig10(jtc: CaseResult, ltc: CaseResult, *, ax: AxesLike = None) -> Figu
     return _disturbance(jtc, ltc, ax, "Fig. 10", with_load=True)
 
 
+@fill_doc(_DOCS)
 def plot_fig11(step: CaseResult, *, ax: AxesLike = None) -> Figure:
     """Fig. 11: bench step, RFOB estimate (blue) vs torque sensor (red).
 
@@ -295,8 +298,7 @@ def plot_fig11(step: CaseResult, *, ax: AxesLike = None) -> Figure:
     ----------
     step : CaseResult
         ``fig11_step_bench``.
-    ax : Axes, optional
-        Where to draw (default: a new figure).
+    {{ax}}
     """
     tr = step.trace
     fig, axes = subplots(ax, (1, 1), (8, 4))
@@ -310,6 +312,9 @@ def plot_fig11(step: CaseResult, *, ax: AxesLike = None) -> Figure:
 
 def plot_fig12_13(nocomp: CaseResult, invdz: CaseResult, *, ax: AxesLike = None) -> Figure:
     """Figs. 12-13: bench sine without / with the inverse dead zone, estimate vs sensor.
+
+    One row per run: the whole run (a) and the zoom `ZOOM_S` at the reversal at
+    1.0 s (b), the RFOB estimate ``T_s_hat`` against the sensor's ``T_s_measured``.
 
     Parameters
     ----------
@@ -373,15 +378,18 @@ def plot_fig14(
     return fig
 
 
+@fill_doc(_DOCS)
 def plot_fig15(jtc: CaseResult, ltc: CaseResult, *, ax: AxesLike = None) -> Figure:
     """Fig. 15: bench joint torque under a load disturbance, LTC (blue) vs JTC (red).
+
+    The paper draws the two controllers in separate panels, (a) and (b); here they
+    share one, drawn as panel (a) of `plot_fig10`.
 
     Parameters
     ----------
     jtc, ltc : CaseResult
         ``fig15_disturbance_jtc_bench`` and ``fig15_disturbance_ltc_bench``.
-    ax : Axes, optional
-        Where to draw (default: a new figure).
+    {{ax}}
     """
     return _disturbance(jtc, ltc, ax, "Fig. 15", with_load=False)
 
