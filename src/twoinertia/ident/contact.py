@@ -201,6 +201,11 @@ def backlash_angle(log: Log, model: PlantParams, T_s: NDArray[np.float64]) -> ND
 class ContactSignals:
     """What the contact estimate saw, for plots (not serialised).
 
+    `contact_estimate` returns it beside its estimate, and
+    `twoinertia.ident.backlash.identify_backlash` keeps it as the result's
+    ``signals``; `twoinertia.ident.plots.plot_backlash` draws the smoothed angle,
+    the settled windows and ``T_s_hat`` from it.
+
     Attributes
     ----------
     t : ndarray
