@@ -147,6 +147,9 @@ def add_json(p: argparse.ArgumentParser, what: str = "print one JSON object (SI 
 def add_params(p: argparse.ArgumentParser, force_also: str = "") -> None:
     """Add ``--params FILE`` (plant parameters; default Table I) and its `add_force`.
 
+    The command reads the file with `plant_params`, which checks it against
+    `twoinertia.limits.ENVELOPE`; ``--force`` turns an implausible value into a warning.
+
     Parameters
     ----------
     {{p}}

@@ -154,6 +154,9 @@ def run_list(args: argparse.Namespace) -> int:
 def run_run(args: argparse.Namespace) -> int:
     """Run one case; print its metrics and settings, write ``--out`` CSV and ``--plot`` PNG.
 
+    The settings are checked before the kernels load, so a bad ``--set`` fails at
+    once; the settings printed are those ``--set`` accepts, then those derived from them.
+
     Parameters
     ----------
     args : argparse.Namespace

@@ -181,7 +181,8 @@ class SweepScenario:
     Attributes
     ----------
     name, description : str
-        Identification.
+        Its key in `SCENARIOS` (a spec's ``scenario``) and one line on what a run
+        of it is.
     knobs : tuple of str
         The parameters it can sweep.
     defaults : dict

@@ -152,7 +152,9 @@ class SweepSpec:
     Attributes
     ----------
     name, description : str
-        Identification.
+        The spec's ``name`` (default: the stem of its file name) and ``description``
+        (default empty), the title and text of the summary page; not part of the
+        `fingerprint`.
     scenario : str
         The sweep scenario.
     sampling : {'grid', 'random', 'lhs'}
