@@ -154,6 +154,9 @@ def run_list(args: argparse.Namespace) -> int:
 def run_run(args: argparse.Namespace) -> int:
     """Run one case; print its metrics and settings, write ``--out`` CSV and ``--plot`` PNG.
 
+    The settings are checked before the kernels load, so a bad ``--set`` fails at
+    once; the settings printed are those ``--set`` accepts, then those derived from them.
+
     Parameters
     ----------
     args : argparse.Namespace
@@ -209,6 +212,10 @@ def run_run(args: argparse.Namespace) -> int:
 
 def run_reproduce(args: argparse.Namespace) -> int:
     """Run the cases, check the claims, write the report; list the claims.
+
+    Progress goes to stderr. While the kernels are not yet in numba's cache the
+    cases run in one process unless ``--workers`` is given (two processes would
+    compile the same kernels and write the cache's index over each other).
 
     Parameters
     ----------

@@ -181,7 +181,8 @@ class SweepScenario:
     Attributes
     ----------
     name, description : str
-        Identification.
+        Its key in `SCENARIOS` (a spec's ``scenario``) and one line on what a run
+        of it is.
     knobs : tuple of str
         The parameters it can sweep.
     defaults : dict
@@ -246,6 +247,9 @@ class SweepScenario:
 @dataclass(frozen=True)
 class Context:
     """What every run of a sweep starts from, resolved once on the client and sent to workers.
+
+    `make_context` builds it from the scenario's defaults and the spec's fixed
+    settings; `run_inputs` applies one run's swept values to its plant and design.
 
     Attributes
     ----------
@@ -315,7 +319,8 @@ class ChunkTask:
     Attributes
     ----------
     index : int
-        Chunk number.
+        Chunk number, >= 0 (`twoinertia.sweep.runner.Plan.chunk`); the client writes
+        its results to `twoinertia.sweep.store.SweepStore.chunk_path` of it.
     context : Context
         The resolved starting point.
     runs : ndarray of int64

@@ -117,7 +117,11 @@ def parse_quantity(
 
 @dataclass(frozen=True)
 class Axis:
-    """One swept parameter.
+    """One swept parameter: an entry of the spec's ``[parameters]`` table.
+
+    Either explicit ``values`` (grid sampling only) or the range ``low`` to
+    ``high``, with ``points`` on a grid; `twoinertia.sweep.sampling` turns the
+    axes into the runs' values.
 
     Attributes
     ----------
@@ -148,7 +152,9 @@ class SweepSpec:
     Attributes
     ----------
     name, description : str
-        Identification.
+        The spec's ``name`` (default: the stem of its file name) and ``description``
+        (default empty), the title and text of the summary page; not part of the
+        `fingerprint`.
     scenario : str
         The sweep scenario.
     sampling : {'grid', 'random', 'lhs'}
