@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from twoinertia.params import PlantParams
+from twoinertia.params import ParameterError, PlantParams
 
 __all__ = ["Measurement", "simulate_plant_reference", "MODE_FREE", "MODE_PLUS", "MODE_MINUS"]
 
@@ -91,15 +91,15 @@ def _input_sampler(name: str, value: Any, n: int) -> Callable[[int, float], floa
     if arr.ndim == 0:
         c = float(arr)
         if not math.isfinite(c):
-            raise ValueError(f"{name} must be finite, got {c!r}")
+            raise ParameterError(f"{name} must be finite, got {c!r}")
         return lambda k, t: c
     if arr.shape != (n,):
-        raise ValueError(
+        raise ParameterError(
             f"{name}: an array input must have shape ({n},) (one value per step), got {arr.shape}"
         )
     if not np.all(np.isfinite(arr)):
         bad = int(np.flatnonzero(~np.isfinite(arr))[0])
-        raise ValueError(f"{name}[{bad}] is not finite ({arr[bad]!r})")
+        raise ParameterError(f"{name}[{bad}] is not finite ({arr[bad]!r})")
     values = arr.tolist()
     return lambda k, t: values[k]
 
@@ -287,7 +287,7 @@ def simulate_plant_reference(
 
     Raises
     ------
-    ValueError
+    ParameterError
         Bad arguments, or a non-finite controller output or input (the message
         names the step and the time).
     RuntimeError
@@ -318,16 +318,16 @@ def simulate_plant_reference(
         raise TypeError("controller must be callable as controller(k, t, y) -> T_M")
     for name, v in (("duration", duration), ("dt", dt), ("rtol", rtol), ("atol", atol)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+            raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
     n = round(duration / dt)
     if n < 1:
-        raise ValueError(f"duration={duration!r} s is shorter than one sample period dt={dt!r} s")
+        raise ParameterError(f"duration={duration!r} s is shorter than one sample period dt={dt!r} s")
     if x0 is None:
         x = np.zeros(4)
     else:
         x = np.array(x0, dtype=float).reshape(-1)
         if x.shape != (4,) or not np.all(np.isfinite(x)):
-            raise ValueError(
+            raise ParameterError(
                 f"x0 must be 4 finite floats (theta_M, theta_L, omega_M, omega_L), got {x0!r}"
             )
     sample_TLm = _input_sampler("T_Lm", T_Lm, n)
@@ -351,17 +351,17 @@ def simulate_plant_reference(
         try:
             T_M = float(u)
         except (TypeError, ValueError):
-            raise ValueError(
+            raise ParameterError(
                 f"controller returned {u!r} at step k={k} (t={t_k!r} s); expected a float"
             ) from None
         if not math.isfinite(T_M):
-            raise ValueError(
+            raise ParameterError(
                 f"controller returned non-finite T_M={T_M!r} at step k={k} (t={t_k!r} s)"
             )
         tlm = sample_TLm(k, t_k)
         dl = sample_dL(k, t_k)
         if not (math.isfinite(tlm) and math.isfinite(dl)):
-            raise ValueError(
+            raise ParameterError(
                 f"non-finite load input T_Lm={tlm!r}, d_L={dl!r} at step k={k} (t={t_k!r} s)"
             )
         out["t"][k] = t_k

@@ -56,7 +56,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from twoinertia.errors import LogError
+from twoinertia.errors import LogError, ParameterError
 from twoinertia.ident._stats import two_levels
 from twoinertia.ident.contact import ContactSignals, contact_estimate
 from twoinertia.ident.eq1 import paper_estimates
@@ -171,13 +171,13 @@ def identify_backlash(
     LogError
         If the log has no usable gap crossing (no reversal, no backlash, or
         crossings cut off by the ends of the record), or is too short.
-    ValueError
+    ParameterError
         For an unknown method, or ``"contact"`` without a model.
     """
     if method is not None and method not in METHODS:
-        raise ValueError(f"method must be one of {list(METHODS)}, got {method!r}")
+        raise ParameterError(f"method must be one of {list(METHODS)}, got {method!r}")
     if method == "contact" and model is None:
-        raise ValueError("method 'contact' needs the motor-side model: pass model=PlantParams(...)")
+        raise ParameterError("method 'contact' needs the motor-side model: pass model=PlantParams(...)")
     chosen = method or ("contact" if model is not None else "angles")
     estimates: dict[str, BacklashEstimate] = {}
     signals = None
