@@ -119,7 +119,9 @@ def controller_ss(design: ControllerDesign) -> control.StateSpace:
     Parameters
     ----------
     design : ControllerDesign
-        The controller.
+        The controller; its compiled step is probed with unit states and
+        inputs, with the backlash compensation switched off and the torque
+        limit removed (the two nonlinear parts of the step).
 
     Returns
     -------
@@ -412,6 +414,12 @@ def linear_loop(
 ) -> LinearLoop:
     """The design's loop on the linear plant ``params`` as matrices (see `LinearLoop`).
 
+    The controller's part is probed from its compiled step (`controller_ss`);
+    the plant's is the zero-order-hold model of `twoinertia.model`, with the
+    held torque as a state when ``delay`` and the estimators' states when
+    ``sensors`` estimate the velocities, cached per plant, ``dt``, delay and
+    sensors (a design search analyses hundreds of controllers on one plant).
+
     Parameters
     ----------
     design : ControllerDesign
@@ -517,6 +525,13 @@ def _phase_margins(f: np.ndarray, Lw: np.ndarray) -> list[tuple[float, float]]:
 class LoopReport:
     """Linear sampled-data loop analysis (backlash closed); see the module docstring.
 
+    Returned by `loop_report`. Every margin is of the loop broken at the
+    motor-torque input, ``L = -K P``; the poles are those of the loop closed
+    from ``T_ref``, the load's unobservable absolute angle removed. When
+    `loop_report` skips the gain margins, or the loop is unstable,
+    ``gain_margin_dB`` and ``phase_crossover_Hz`` are NaN,
+    ``gain_margin_low_dB`` is -inf and ``conditionally_stable`` False.
+
     Attributes
     ----------
     stable : bool
@@ -601,6 +616,12 @@ def loop_report(
     gain_margins: bool = True,
 ) -> LoopReport:
     """Closed-loop poles, sensitivity peak and margins at the motor-torque input.
+
+    ``L`` is evaluated on a log-spaced grid up to just below the Nyquist
+    frequency; the sensitivity peak is refined around the grid's largest
+    value, the phase margin reported is the smallest in magnitude over all
+    crossings of ``|L| = 1``, and each bound of the gain-margin interval is
+    confirmed by the closed-loop eigenvalues just inside and outside it.
 
     Parameters
     ----------

@@ -328,20 +328,30 @@ def design_controller(
     if method not in ("criteria", "pole_placement"):
         raise ParameterError(f"method must be 'criteria' or 'pole_placement', got {method!r}")
     options = dict(options)
+
+    def fail(message: str, fallback: ControllerDesign | None = None) -> ControllerDesign:
+        """Raise `DesignError`; with ``force``, warn and return a design instead.
+
+        That design is ``fallback``, else one at the fixed settings and
+        ``f_vel_Hz`` (default the slowest bandwidth of the grid).
+        """
+        if not force:
+            raise DesignError(message)
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+        if fallback is not None:
+            return fallback
+        kw = {"f_vel_Hz": f_vel_Hz or _VEL_GRID_HZ[-1], **options}
+        kw.setdefault("f_dob_Hz", min(2.0 * kw["f_vel_Hz"], 0.45 / dt))
+        return ControllerDesign(nominal=params, dt=dt, delay=delay, **kw)
+
     fixed_ldob = "f_ldob_Hz" in options
     options.setdefault("f_ldob_Hz", 10.0)  # refitted below unless fixed
     cands = _candidates(params, dt, delay, f_vel_Hz, dob_ratio, c, options)
     if not cands:
-        return _fail(
+        return fail(
             "no velocity bandwidth keeps the velocity loop's sensitivity peak "
             f"within Ms <= {c.max_Ms:g}{_stiffness_hint(params, dt)}; lower f_vel_Hz or sample "
-            "faster",
-            params,
-            dt,
-            delay,
-            f_vel_Hz,
-            options,
-            force,
+            "faster"
         )
     best: tuple[float, ControllerDesign] | None = None
     fixed_pi = "f_torque_Hz" in options
@@ -367,31 +377,19 @@ def design_controller(
                 best = r
     if best is None:
         what = "the torque loop and step" if method == "criteria" else "the torque loop"
-        return _fail(
+        return fail(
             f"no torque PI meets the criteria of {what} (Ms <= {c.max_Ms:g}, overshoot <= "
             f"{c.max_overshoot_pct:g} %) with any acceptable velocity loop; relax the criteria, "
-            "lower f_rfob_Hz's lag (raise it) or check the plant parameters",
-            params,
-            dt,
-            delay,
-            f_vel_Hz,
-            options,
-            force,
+            "lower f_rfob_Hz's lag (raise it) or check the plant parameters"
         )
     design = best[1]
     if fixed_ldob:
         return design
     fitted = _fit_ldob(design, params, c, ideal=False)
     if fitted is None:
-        return _fail(
+        return fail(
             f"no LDOB cutoff in {list(_LDOB_GRID_HZ)} Hz keeps the load-side torque loop within "
             f"Ms <= {c.max_Ms:g}; set f_ldob_Hz or relax max_Ms",
-            params,
-            dt,
-            delay,
-            f_vel_Hz,
-            {**options, "f_torque_Hz": design.f_torque_Hz, "torque_zeta": design.torque_zeta},
-            force,
             design,
         )
     return fitted
@@ -408,32 +406,17 @@ def _stiffness_hint(params: PlantParams, dt: float) -> str:
     )
 
 
-def _fail(
-    message: str,
-    params: PlantParams,
-    dt: float,
-    delay: bool,
-    f_vel_Hz: float | None,
-    options: dict[str, Any],
-    force: bool,
-    fallback: ControllerDesign | None = None,
-) -> ControllerDesign:
-    if not force:
-        raise DesignError(message)
-    warnings.warn(message, RuntimeWarning, stacklevel=3)
-    if fallback is not None:
-        return fallback
-    kw = {"f_vel_Hz": f_vel_Hz or _VEL_GRID_HZ[-1], **options}
-    kw.setdefault("f_dob_Hz", min(2.0 * kw["f_vel_Hz"], 0.45 / dt))
-    return ControllerDesign(nominal=params, dt=dt, delay=delay, **kw)
-
-
 def ideal_variant(
     design: ControllerDesign,
     params: PlantParams | None = None,
     criteria: DesignCriteria | None = None,
 ) -> ControllerDesign:
     """The design for the ideal Section IV loop: no delay, ideal velocities, its own LDOB.
+
+    The gains are kept as designed for the bench. Only the observers'
+    alignment changes (``delay=False``), the velocities become the plant's own
+    (``VelocityEstimator('ideal')``), and the LDOB cutoff is searched again on
+    that loop, over the grid of `design_controller` (50 ... 5 Hz).
 
     Parameters
     ----------
@@ -495,6 +478,13 @@ def evaluate_design(
 ) -> DesignEvaluation:
     """Every criterion of ``design`` on the plant ``params`` (default its nominal model).
 
+    The sensitivity peaks, the actuator-side loop report and the bench step
+    come from the bench loop (the design's own delay and velocity estimator,
+    in JTC, and in LTC for ``Ms_ltc``), the ideal step from `ideal_loop`; the
+    limit cycles are those the dead zone of ``params.eps`` can sustain in the
+    bench loop. A missed criterion does not raise: ``meets`` records it
+    (`check_design` raises).
+
     Parameters
     ----------
     design : ControllerDesign
@@ -549,6 +539,12 @@ def check_design(
     force: bool = False,
 ) -> DesignEvaluation:
     """Raise `DesignError` (or warn, with ``force``) when ``design`` misses a criterion.
+
+    The criteria are judged by `evaluate_design`. The message names every
+    missed criterion with what the design reached, the criteria it was held
+    to, and what to lower: the velocity bandwidth or the DOB cutoff when the
+    velocity loop fails or the JTC loop is unstable, else the torque pole, the
+    LDOB cutoff or the damping ratio.
 
     Parameters
     ----------

@@ -260,7 +260,9 @@ def design_lines(design: ControllerDesign) -> list[str]:
     Parameters
     ----------
     design : ControllerDesign
-        The controller.
+        The controller whose settings are listed: mode, compensation, torque
+        limit, delay, velocity estimator, ``dt``, nominal plant, gains,
+        cutoffs, switches, prewarp and fault supervisor.
 
     Returns
     -------

@@ -44,6 +44,7 @@ from twoinertia.params import PlantParams
 from .controller_c import controller_c_sources
 from .csource import render
 from .fmu import DOCS, FmuModel, FmuVariable, build_fmu
+from .plant_fmu import PARAMETER_TEXT
 
 __all__ = ["CONTROLLER_FMU_ID", "build_controller_fmu", "controller_fmu_model"]
 
@@ -73,15 +74,8 @@ _PARAMETERS = (
     ("a", "1/rad", "sigmoid steepness (eq. 4)"),
     ("T_max", "N m", "motor torque limit"),
 )
-# The nominal plant as structural parameters: (name, PlantParams field, text).
-_NOMINAL = (
-    ("J_Mn", "J_M", "nominal motor-side inertia"),
-    ("J_Ln", "J_L", "nominal load-side inertia"),
-    ("D_Mn", "D_M", "nominal motor-side viscous friction"),
-    ("D_Ln", "D_L", "nominal load-side viscous friction"),
-    ("K_n", "K", "nominal torsional stiffness"),
-    ("eps_n", "eps", "nominal dead-zone half-width"),
-)
+# The nominal plant as structural parameters: PlantParams field -> parameter name.
+_NOMINAL = {"J_M": "J_Mn", "J_L": "J_Ln", "D_M": "D_Mn", "D_L": "D_Ln", "K": "K_n", "eps": "eps_n"}
 _STRUCTURAL = "structural: baked into the coefficients at export"
 
 
@@ -161,7 +155,10 @@ def controller_fmu_model(design: ControllerDesign) -> FmuModel:
         lines.append("    r[FMU_VR_fault_code] = s[TWOINERTIA_CONTROLLER_FAULT_CODE];")
     values = [(name, unit, text, getattr(design, name)) for name, unit, text in _PARAMETERS]
     units = PlantParams.units()
-    values += [(name, units[f], text, getattr(design.nominal, f)) for name, f, text in _NOMINAL]
+    values += [
+        (name, units[f], f"nominal {PARAMETER_TEXT[f]}", getattr(design.nominal, f))
+        for f, name in _NOMINAL.items()
+    ]
     parameters = [
         FmuVariable.structural_parameter(name, unit, f"{text} ({_STRUCTURAL})", value)
         for name, unit, text, value in values

@@ -72,7 +72,9 @@ def plant_c_sources(params: PlantParams, dt: float = 5e-4) -> dict[str, str]:
     Returns
     -------
     dict
-        File name -> text: `PLANT_HEADER` and `PLANT_SOURCE`.
+        File name -> text: `PLANT_HEADER` (the types and functions, the baked-in
+        values and the timing convention in its comment) and `PLANT_SOURCE`
+        (the tables and the propagation).
     """
     if not isinstance(params, PlantParams):
         raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")

@@ -33,7 +33,7 @@ __all__ = ["PLANT_FMU_ID", "build_plant_fmu", "plant_fmu_model"]
 
 PLANT_FMU_ID = "twoinertia_plant"
 _ADAPTER = "twoinertia_plant_fmu"
-_PARAMETER_TEXT = {
+PARAMETER_TEXT = {
     "J_M": "motor-side inertia",
     "J_L": "load-side inertia",
     "D_M": "motor-side viscous friction",
@@ -42,6 +42,7 @@ _PARAMETER_TEXT = {
     "eps": "dead-zone half-width (total play 2 eps)",
     "c_contact": "contact damping (0: the paper's pure dead zone)",
 }
+"""`PlantParams` field -> its description in the FMUs (the controller's nominal plant too)."""
 _IO = (
     FmuVariable("T_M", "input", "N m", "motor torque, held over the step"),
     FmuVariable(
@@ -77,7 +78,7 @@ def plant_fmu_model(params: PlantParams, dt: float = 5e-4) -> FmuModel:
         FmuVariable.structural_parameter(
             name,
             units[name],
-            f"{_PARAMETER_TEXT[name]} (structural: baked into the tables at export)",
+            f"{PARAMETER_TEXT[name]} (structural: baked into the tables at export)",
             value,
         )
         for name, value in params.to_dict().items()

@@ -340,6 +340,11 @@ def estimate_frf(
 ) -> FRF:
     """Estimate the FRFs from ``tau_M`` to ``theta_M``, ``theta_L`` and ``theta_M - theta_L``.
 
+    Without a period, by Welch's averaged periodograms (for a random or any
+    non-periodic excitation, open or closed loop); with ``period`` or
+    ``period_s``, from the spectra averaged over the periods of a multisine.
+    The Notes give both estimators and their error measures.
+
     Parameters
     ----------
     log : Log
