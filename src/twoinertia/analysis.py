@@ -58,6 +58,11 @@ __all__ = [
     "step_response",
 ]
 
+STEP_AMPLITUDE_NM = 1.0
+"""Amplitude of the paper's joint-torque step [N m] (Section IV-A, Fig. 8)."""
+STEP_CUTOFF_HZ = 50.0
+"""First-order low-pass the paper passes that step through [Hz] (Section IV-A)."""
+
 _INPUTS = ("omega_M", "omega_L", "T_ref", "T_Lm")
 # Frequency grid of the margins: log-spaced up to just below Nyquist, refined at the peak.
 _N_FREQ = 800
@@ -732,8 +737,8 @@ class StepResponse:
 
 def step_response(
     loop: LinearLoop,
-    amplitude_Nm: float = 1.0,
-    ref_cutoff_Hz: float | None = 50.0,
+    amplitude_Nm: float = STEP_AMPLITUDE_NM,
+    ref_cutoff_Hz: float | None = STEP_CUTOFF_HZ,
     duration_s: float = 0.5,
 ) -> StepResponse:
     """Response of the linear loop to a joint-torque step (the paper's 50 Hz filtered step).

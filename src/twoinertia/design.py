@@ -53,6 +53,8 @@ import numpy as np
 
 from twoinertia import limits
 from twoinertia.analysis import (
+    STEP_AMPLITUDE_NM,
+    STEP_CUTOFF_HZ,
     LinearLoop,
     limit_cycles,
     linear_loop,
@@ -106,8 +108,8 @@ class DesignCriteria:
 
     max_Ms: float = 2.0
     max_overshoot_pct: float = 20.0
-    step_amplitude_Nm: float = 1.0
-    ref_cutoff_Hz: float = 50.0
+    step_amplitude_Nm: float = STEP_AMPLITUDE_NM
+    ref_cutoff_Hz: float = STEP_CUTOFF_HZ
     step_duration_s: float = 0.5
 
     def __post_init__(self) -> None:
