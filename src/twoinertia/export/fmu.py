@@ -192,10 +192,11 @@ class FmuModel:
     """What `build_fmu` needs: identifier, variables, sources and the fixed step.
 
     Checked when built, so that `build_fmu` never compiles an inconsistent
-    model: a C-identifier name, unique variable names, dependencies that name
-    inputs, plain ``.c``/``.h`` source names other than the wrapper's and the
-    FMI headers', the adapter header among the sources, at least one ``.c``
-    file and a positive, finite step; anything else raises `ParameterError`.
+    model: an identifier that is a C identifier, unique variable names,
+    dependencies that name inputs, plain ``.c``/``.h`` source names other than
+    the wrapper's and the FMI headers', the adapter header among the sources,
+    at least one ``.c`` file and a positive, finite step; anything else raises
+    `ParameterError`.
 
     Parameters
     ----------
