@@ -58,6 +58,11 @@ __all__ = [
     "step_response",
 ]
 
+STEP_AMPLITUDE_NM = 1.0
+"""Amplitude of the paper's joint-torque step [N m] (Section IV-A, Fig. 8)."""
+STEP_CUTOFF_HZ = 50.0
+"""First-order low-pass the paper passes that step through [Hz] (Section IV-A)."""
+
 _INPUTS = ("omega_M", "omega_L", "T_ref", "T_Lm")
 # Frequency grid of the margins: log-spaced up to just below Nyquist, refined at the peak.
 _N_FREQ = 800
@@ -119,7 +124,9 @@ def controller_ss(design: ControllerDesign) -> control.StateSpace:
     Parameters
     ----------
     design : ControllerDesign
-        The controller.
+        The controller; its compiled step is probed with unit states and
+        inputs, with the backlash compensation switched off and the torque
+        limit removed (the two nonlinear parts of the step).
 
     Returns
     -------
@@ -412,6 +419,12 @@ def linear_loop(
 ) -> LinearLoop:
     """The design's loop on the linear plant ``params`` as matrices (see `LinearLoop`).
 
+    The controller's part is probed from its compiled step (`controller_ss`);
+    the plant's is the zero-order-hold model of `twoinertia.model`, with the
+    held torque as a state when ``delay`` and the estimators' states when
+    ``sensors`` estimate the velocities, cached per plant, ``dt``, delay and
+    sensors (a design search analyses hundreds of controllers on one plant).
+
     Parameters
     ----------
     design : ControllerDesign
@@ -517,6 +530,13 @@ def _phase_margins(f: np.ndarray, Lw: np.ndarray) -> list[tuple[float, float]]:
 class LoopReport:
     """Linear sampled-data loop analysis (backlash closed); see the module docstring.
 
+    Returned by `loop_report`. Every margin is of the loop broken at the
+    motor-torque input, ``L = -K P``; the poles are those of the loop closed
+    from ``T_ref``, the load's unobservable absolute angle removed. When
+    `loop_report` skips the gain margins, or the loop is unstable,
+    ``gain_margin_dB`` and ``phase_crossover_Hz`` are NaN,
+    ``gain_margin_low_dB`` is -inf and ``conditionally_stable`` False.
+
     Attributes
     ----------
     stable : bool
@@ -601,6 +621,12 @@ def loop_report(
     gain_margins: bool = True,
 ) -> LoopReport:
     """Closed-loop poles, sensitivity peak and margins at the motor-torque input.
+
+    ``L`` is evaluated on a log-spaced grid up to just below the Nyquist
+    frequency; the sensitivity peak is refined around the grid's largest
+    value, the phase margin reported is the smallest in magnitude over all
+    crossings of ``|L| = 1``, and each bound of the gain-margin interval is
+    confirmed by the closed-loop eigenvalues just inside and outside it.
 
     Parameters
     ----------
@@ -711,8 +737,8 @@ class StepResponse:
 
 def step_response(
     loop: LinearLoop,
-    amplitude_Nm: float = 1.0,
-    ref_cutoff_Hz: float | None = 50.0,
+    amplitude_Nm: float = STEP_AMPLITUDE_NM,
+    ref_cutoff_Hz: float | None = STEP_CUTOFF_HZ,
     duration_s: float = 0.5,
 ) -> StepResponse:
     """Response of the linear loop to a joint-torque step (the paper's 50 Hz filtered step).
