@@ -321,7 +321,9 @@ def simulate_plant_reference(
             raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
     n = round(duration / dt)
     if n < 1:
-        raise ParameterError(f"duration={duration!r} s is shorter than one sample period dt={dt!r} s")
+        raise ParameterError(
+            f"duration={duration!r} s is shorter than one sample period dt={dt!r} s"
+        )
     if x0 is None:
         x = np.zeros(4)
     else:

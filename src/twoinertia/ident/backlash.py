@@ -177,7 +177,9 @@ def identify_backlash(
     if method is not None and method not in METHODS:
         raise ParameterError(f"method must be one of {list(METHODS)}, got {method!r}")
     if method == "contact" and model is None:
-        raise ParameterError("method 'contact' needs the motor-side model: pass model=PlantParams(...)")
+        raise ParameterError(
+            "method 'contact' needs the motor-side model: pass model=PlantParams(...)"
+        )
     chosen = method or ("contact" if model is not None else "angles")
     estimates: dict[str, BacklashEstimate] = {}
     signals = None
