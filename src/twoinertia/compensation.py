@@ -280,14 +280,18 @@ def sigmoid(x: ArrayLike, K_sig: float, a: float) -> ArrayLike:
 def sigmoid_x1(K_sig: float, a: float) -> float:
     """The point ``x1 > 0`` where ``dzeta/dx = 1`` (Fig. 16(b)).
 
+    The smoothed inverse of eq. (5) is the sigmoid on ``[-x1, x1]`` and its
+    slope-1 tangents outside. The sigmoid's steepest slope is ``K_sig a/4`` (at
+    0), so ``x1`` exists only for ``K_sig a > 4``; otherwise `ParameterError`.
+
     Parameters
     ----------
     {{K_sig_a}}
 
     Returns
     -------
-    float
-        ``x1`` [rad].
+    x1 : float
+        The switching point [rad], > 0.
 
     Notes
     -----

@@ -828,6 +828,7 @@ def _as_builtin(controller: Any) -> Any:
     return None
 
 
+@fill_doc(PLANT_DOCS)
 def simulate_plant(
     params: PlantParams,
     controller: Callable[[int, float, Measurement], float] | Any,
@@ -846,6 +847,12 @@ def simulate_plant(
 ) -> Trace:
     """Run the plant under a controller and log it at ``t_k = k dt``.
 
+    The exact backlash plant of `twoinertia.plant` is advanced over each period
+    with its inputs held; one sample's order (measure, command, apply, log,
+    advance) is in the module docstring. A built-in controller or python-control
+    system runs the whole loop compiled; a Python callable is called once per
+    sample and gives the same trace for the same control law.
+
     Parameters
     ----------
     params : PlantParams
@@ -861,9 +868,7 @@ def simulate_plant(
         Sampling period [s] (default 0.5 ms, 2 kHz).
     T_Lm, d_L : None, float, array of length n or callable ``f(t)``
         Load-side motor torque and load disturbance [N m], sampled at ``t_k``.
-    x0 : 4-tuple, optional
-        Initial ``(theta_M, theta_L, omega_M, omega_L)``; default at rest in
-        the middle of the dead zone.
+    {{x0}}
     sensors : SensorConfig, optional
         Encoders and velocity estimation (default ideal).
     servo : LoadServo, optional
@@ -1084,6 +1089,10 @@ def plant_x0(
 ) -> np.ndarray:
     """Initial state of `plant_iosystem`.
 
+    The first five entries of `twoinertia.plant.initial_state` (the engine's
+    scratch entries are not states of the I/O system), for
+    ``control.input_output_response(sys, T, U, X0=plant_x0(params, x0))``.
+
     Parameters
     ----------
     params : PlantParams
@@ -1094,6 +1103,11 @@ def plant_x0(
     -------
     numpy.ndarray
         ``[theta_M, theta_L, omega_M, omega_L, location]``.
+
+    Raises
+    ------
+    ParameterError
+        If ``x0`` is not 4 finite numbers.
     """
     return np.array(initial_state(params, x0)[:5])
 

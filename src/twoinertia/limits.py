@@ -423,7 +423,8 @@ def check_seed(name: str, seed: Any) -> int:
     Parameters
     ----------
     name : str
-        The setting or option, for the message.
+        The setting or option, for the message; its last word is the key of the
+        suggested fix (``"case fig10: setting seed"`` suggests ``seed = 0``).
     seed : int
         The seed (a Python or numpy integer).
 
@@ -441,7 +442,8 @@ def check_count(name: str, value: Any) -> int:
     Parameters
     ----------
     name : str
-        The setting or option, for the message.
+        The setting or option (e.g. ``"--workers"``), named in the message and
+        in its suggested fix ``name = 1``.
     value : int
         The count (a Python or numpy integer).
 

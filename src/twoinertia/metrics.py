@@ -64,29 +64,21 @@ _UNIFORM_RTOL = 1e-6
 _EDGE_SLACK = 1e-9
 
 
+_T = "t : array_like, shape (n,)\n    Uniform sample times [s]."
+_REVERSAL_PARAMETERS = (
+    f"Parameters\n----------\n{_T}\n"
+    "y, ref : array_like, shape (n,)\n    Joint-torque response and reference [N m].\n"
+)
 _DOCS = {
-    "t": """
-        t : array_like, shape (n,)
-            Uniform sample times [s].
-        """,
-    "y_ref": """
-        y, ref : array_like, shape (n,)
-            Joint-torque response and reference [N m].
-        """,
-    "window_s": """
-        window_s : float, optional
-            Window length after each reversal [s], > 0. Default 0.05 s.
-        """,
-    "band_window": """
-        band_Nm : float
-            Half-width of the band around 0 N m counted as "stuck" [N m], > 0.
-        window_s : float
-            Length of the window examined after each reversal [s], > 0.
-        """,
-    "x": """
-        x : array_like, shape (n,)
-            Signal [N m] (any unit; the result has the same unit).
-        """,
+    "t": _T,
+    "after_reversal": _REVERSAL_PARAMETERS
+    + "window_s : float, optional\n"
+    + "    Window length after each reversal [s], > 0. Default 0.05 s.",
+    "stuck": _REVERSAL_PARAMETERS
+    + "band_Nm : float\n"
+    + '    Half-width of the band around 0 N m counted as "stuck" [N m], > 0.\n'
+    + "window_s : float\n"
+    + "    Length of the window examined after each reversal [s], > 0.",
     "window": """
         t_start, t_end : float, optional
             Closed evaluation window [s]; default the whole record.
@@ -449,6 +441,13 @@ def rms_estimation_error(
 ) -> float:
     """RMS difference between an estimated and a measured torque (e.g. RFOB vs sensor).
 
+    An observer's estimate lags by its own low-pass (the RFOB's
+    ``Q(s) = 1 / (s / w_c + 1)``, `twoinertia.observers`), and against the raw
+    sensor that lag dominates; to judge
+    the estimate itself, pass the sensor filtered by the same ``Q`` as
+    ``measured`` (``rms_estimation_error_matched_Nm`` of
+    `twoinertia.scenarios.base`).
+
     Parameters
     ----------
     {{t}}
@@ -508,11 +507,7 @@ def max_error_after_reversal_per_reversal(
 ) -> FloatArray:
     """Largest tracking error in a window after each reversal.
 
-    Parameters
-    ----------
-    {{t}}
-    {{y_ref}}
-    {{window_s}}
+    {{after_reversal}}
 
     Returns
     -------
@@ -536,11 +531,7 @@ def max_error_after_reversal(t: Any, y: Any, ref: Any, window_s: float = 0.05) -
     inside the record. NaN if there is no such window (no reversal, or only one too
     close to the end of the record).
 
-    Parameters
-    ----------
-    {{t}}
-    {{y_ref}}
-    {{window_s}}
+    {{after_reversal}}
 
     Returns
     -------
@@ -556,11 +547,7 @@ def stuck_time_per_reversal(
 ) -> FloatArray:
     """Time the response stays stuck near 0 N m after each reversal.
 
-    Parameters
-    ----------
-    {{t}}
-    {{y_ref}}
-    {{band_window}}
+    {{stuck}}
 
     Returns
     -------
@@ -596,11 +583,7 @@ def stuck_time(t: Any, y: Any, ref: Any, band_Nm: float, window_s: float) -> flo
     The mean of the finite entries of :func:`stuck_time_per_reversal` (see there for
     the definition). NaN if no reversal has a complete window in the record.
 
-    Parameters
-    ----------
-    {{t}}
-    {{y_ref}}
-    {{band_window}}
+    {{stuck}}
 
     Returns
     -------
@@ -614,10 +597,16 @@ def stuck_time(t: Any, y: Any, ref: Any, band_Nm: float, window_s: float) -> flo
 def peak_abs(t: Any, x: Any, t_start: float | None = None, t_end: float | None = None) -> float:
     """Peak absolute value of a signal, e.g. the peak motor torque [N m].
 
+    Sampled values only, not interpolated: for a signal held over each period
+    (the motor torque ``T_M``) this is its exact peak, for a continuous signal a
+    lower bound.
+
     Parameters
     ----------
     {{t}}
-    {{x}}
+    x : array_like, shape (n,)
+        Signal whose largest magnitude is taken, e.g. ``T_M`` [N m] (any unit;
+        the result has the same unit).
     {{window}}
 
     Returns
@@ -755,10 +744,16 @@ def step_metrics(
 def mean_over(t: Any, x: Any, t_start: float | None = None, t_end: float | None = None) -> float:
     """Mean of the samples of a signal in a window, e.g. its final value [N m].
 
+    Every sample in the window weighs the same, ``sum(x[k]) / m`` over its ``m``
+    samples, where `rms_error` integrates by the trapezoidal rule; a single
+    sample is enough.
+
     Parameters
     ----------
     {{t}}
-    {{x}}
+    x : array_like, shape (n,)
+        Signal to average, e.g. the joint torque ``T_s`` over the end of a run
+        [N m] (any unit; the result has the same unit).
     {{window}}
 
     Returns

@@ -123,6 +123,11 @@ def _check(name: str, J_n: float, D_n: float, cutoff_Hz: float, dt: float) -> fl
 class TorqueObserver:
     """A DOB or RFOB design (see the module docstring).
 
+    The estimate ``Q u - Q (J_n s + D_n) omega`` is two Tustin filters, `LowPass1`
+    on ``u`` and `LowPassedModel` on ``omega``, whose coefficients are
+    concatenated into ``coef``; `step` runs one sample of the compiled
+    `observer_step` on them and `to_control` returns the same filter pair.
+
     Parameters
     ----------
     J_n : float
