@@ -72,6 +72,16 @@ __all__ = [
 ]
 
 _DOCS = {
+    "K_p_K_i": """
+        K_p : float
+            Proportional gain, >= 0.
+        K_i : float
+            Integral gain [1/s times the unit of K_p], >= 0.
+        """,
+    "limits": """
+        u_min, u_max : float
+            Output limits, ``u_min < u_max``; either may be infinite.
+        """,
     "state_u": """
         state : numpy.ndarray
             Unused (length 0).
@@ -342,13 +352,23 @@ def _check_state(state: np.ndarray, n: int) -> None:
 # --------------------------------------------------------------------------- blocks
 
 
-class _TF2Block:
+@dataclass(frozen=True)
+class _Coefficients:
+    """Base of the blocks: ``coef``, the discrete coefficients their kernel runs on.
+
+    Set once by each block's ``__post_init__`` (read-only) and left out of
+    ``__init__``, ``repr`` and comparisons: the parameters define the block.
+    """
+
+    coef: np.ndarray = field(init=False, repr=False, compare=False)
+
+
+class _TF2Block(_Coefficients):
     """Shared API of blocks that run `tf2_step`; subclasses set ``dt`` and ``coef``."""
 
     N_COEF: ClassVar[int] = TF2_COEF
     N_STATE: ClassVar[int] = 2
     dt: float
-    coef: np.ndarray
 
     def initial_state(self) -> np.ndarray:
         """Zero state, shape ``(2,)``."""
@@ -394,7 +414,6 @@ class DiscreteTF(_TF2Block):
     den: tuple[float, ...]
     dt: float
     prewarp_Hz: float | None = None
-    coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "num", tuple(float(v) for v in np.atleast_1d(self.num)))
@@ -427,7 +446,6 @@ class LowPass1(_TF2Block):
     cutoff_Hz: float
     dt: float
     prewarp: bool = False
-    coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         dt, f = _set_dt_cutoff(self)
@@ -462,7 +480,6 @@ class LowPassedModel(_TF2Block):
     cutoff_Hz: float
     dt: float
     prewarp: bool = False
-    coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         dt, f = _set_dt_cutoff(self)
@@ -487,7 +504,6 @@ class LowPass2(_TF2Block):
     cutoff_Hz: float
     dt: float
     zeta: float = 1.0 / math.sqrt(2.0)
-    coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         dt, f = _set_dt_cutoff(self)
@@ -522,7 +538,6 @@ class PseudoDifferential(_TF2Block):
     cutoff_Hz: float | None = None
     tau_p: float | None = None
     prewarp: bool = False
-    coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         dt = check_positive("dt", self.dt, "s")
@@ -554,7 +569,7 @@ class PseudoDifferential(_TF2Block):
 
 
 @dataclass(frozen=True)
-class PGain:
+class PGain(_Coefficients):
     """Static gain ``y = K_p u`` (kernel `p_step`), a block for uniformity.
 
     Parameters
@@ -566,7 +581,6 @@ class PGain:
     K_p: float
     N_COEF: ClassVar[int] = 1
     N_STATE: ClassVar[int] = 0
-    coef: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "K_p", check_finite("K_p", self.K_p))
@@ -622,14 +636,13 @@ class PGain:
         return to_control(np.array([self.K_p, 0.0, 0.0, 0.0, 0.0]), dt)
 
 
-class _ClampedBlock:
+class _ClampedBlock(_Coefficients):
     """Shared API of PI and PID; subclasses set the fields, ``coef``, ``N_STATE``, ``_kernel``."""
 
     N_STATE: ClassVar[int]
     dt: float
     u_min: float
     u_max: float
-    coef: np.ndarray
 
     @staticmethod
     def _kernel(coef: np.ndarray, state: np.ndarray, e: float, freeze: int) -> float:
@@ -682,6 +695,7 @@ def _pi_coef(K_p: float, K_i: float, dt: float, u_min: float, u_max: float) -> n
     return np.array([K_p, 0.5 * K_i * dt, u_min, u_max])
 
 
+@fill_doc(_DOCS)
 @dataclass(frozen=True)
 class PI(_ClampedBlock):
     """PI controller ``C(s) = K_p + K_i/s``, Tustin, clamped, with anti-windup.
@@ -691,14 +705,10 @@ class PI(_ClampedBlock):
 
     Parameters
     ----------
-    K_p : float
-        Proportional gain, >= 0.
-    K_i : float
-        Integral gain [1/s times the unit of K_p], >= 0.
+    {{K_p_K_i}}
     dt : float
         Sampling period [s], > 0.
-    u_min, u_max : float
-        Output limits, ``u_min < u_max``; either may be infinite.
+    {{limits}}
 
     Notes
     -----
@@ -717,7 +727,6 @@ class PI(_ClampedBlock):
     u_max: float = math.inf
     N_COEF: ClassVar[int] = 4
     N_STATE: ClassVar[int] = 2
-    coef: np.ndarray = field(init=False, repr=False, compare=False)
     _kernel = staticmethod(pi_step)
 
     def __post_init__(self) -> None:
@@ -734,6 +743,7 @@ class PI(_ClampedBlock):
         return to_control(self.section(), self.dt)
 
 
+@fill_doc(_DOCS)
 @dataclass(frozen=True)
 class PID(_ClampedBlock):
     """Parallel PID ``K_p + K_i/s + K_d s/(tau_d s + 1)``, Tustin, clamped, anti-windup.
@@ -742,10 +752,7 @@ class PID(_ClampedBlock):
 
     Parameters
     ----------
-    K_p : float
-        Proportional gain, >= 0.
-    K_i : float
-        Integral gain [1/s times the unit of K_p], >= 0.
+    {{K_p_K_i}}
     K_d : float
         Derivative gain [s times the unit of K_p], >= 0.
     dt : float
@@ -756,8 +763,7 @@ class PID(_ClampedBlock):
         Tustin pole ``(2 tau_d - dt)/(2 tau_d + dt) = 7/9`` is positive
         (no alternating-sign ringing), high enough not to dominate a servo
         of a few tens of Hz.
-    u_min, u_max : float
-        Output limits, ``u_min < u_max``; either may be infinite.
+    {{limits}}
 
     Notes
     -----
@@ -772,9 +778,9 @@ class PID(_ClampedBlock):
     tau_d: float | None = None
     u_min: float = -math.inf
     u_max: float = math.inf
-    N_COEF: ClassVar[int] = 9
-    N_STATE: ClassVar[int] = 4
-    coef: np.ndarray = field(init=False, repr=False, compare=False)
+    # The PI's coefficients and state, then the derivative's TF2 section (`pid_step`).
+    N_COEF: ClassVar[int] = PI.N_COEF + TF2_COEF
+    N_STATE: ClassVar[int] = PI.N_STATE + _TF2Block.N_STATE
     _kernel = staticmethod(pid_step)
 
     def __post_init__(self) -> None:
