@@ -443,10 +443,9 @@ def rms_estimation_error(
 
     An observer's estimate lags by its own low-pass (the RFOB's
     ``Q(s) = 1 / (s / w_c + 1)``, `twoinertia.observers`), and against the raw
-    sensor that lag dominates; to judge
-    the estimate itself, pass the sensor filtered by the same ``Q`` as
-    ``measured`` (``rms_estimation_error_matched_Nm`` of
-    `twoinertia.scenarios.base`).
+    sensor that lag dominates; to judge the estimate itself, pass the sensor
+    filtered by the same ``Q`` as ``measured`` (``rms_estimation_error_matched_Nm``
+    of `twoinertia.scenarios.base`).
 
     Parameters
     ----------
