@@ -129,3 +129,18 @@ def test_observers_and_anti_windup_use_the_torque_applied_over_the_last_period(d
     expected = [pi.step(ps, 1.0 - th, f) for th, f in zip(T_s_hat, sat, strict=True)]
     np.testing.assert_array_equal(dw_fb, expected)
     assert all(abs(v) == d.T_max for v in u)  # every command saturates
+
+
+def test_settings_table_lists_exactly_the_numeric_settings() -> None:
+    # Reference: the dataclass fields of ControllerDesign (what files and FMUs show).
+    from dataclasses import fields
+
+    from twoinertia.controller import SETTINGS
+
+    numeric = {
+        f.name for f in fields(ControllerDesign) if f.init and f.type in ("float", "float | None")
+    }
+    assert set(SETTINGS) == numeric
+    assert all(
+        s.text and s.unit in ("", "s", "Hz", "rad", "1/rad", "N m") for s in SETTINGS.values()
+    )

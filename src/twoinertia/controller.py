@@ -70,7 +70,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import asdict, dataclass, field, fields, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -118,11 +118,41 @@ __all__ = [
     "FAULT_CODE",
     "FAULT_LATCHED",
     "OUT",
+    "SETTINGS",
     "STATE",
+    "Setting",
     "ControllerDesign",
     "controller_step",
     "supervised_step",
 ]
+
+
+class Setting(NamedTuple):
+    """How a numeric setting of `ControllerDesign` is shown."""
+
+    unit: str
+    """SI unit ("" dimensionless)."""
+    text: str
+    """What it sets, in a few words."""
+
+
+SETTINGS: dict[str, Setting] = {
+    "dt": Setting("s", "sampling period"),
+    "f_vel_Hz": Setting("Hz", "drive-side velocity bandwidth"),
+    "f_dob_Hz": Setting("Hz", "DOB cutoff"),
+    "f_rfob_Hz": Setting("Hz", "RFOB cutoff"),
+    "f_ldob_Hz": Setting("Hz", "LDOB cutoff"),
+    "f_ff_Hz": Setting("Hz", "velocity feed-forward Q_FF cutoff"),
+    "f_pd_Hz": Setting("Hz", "FF pseudo-differential cutoff"),
+    "f_torque_Hz": Setting("Hz", "torque PI closed-loop poles"),
+    "torque_zeta": Setting("", "torque PI damping ratio"),
+    "K_sig": Setting("rad", "sigmoid gain (eq. 4)"),
+    "a": Setting("1/rad", "sigmoid steepness (eq. 4)"),
+    "T_max": Setting("N m", "motor torque limit"),
+    "prewarp_above_Hz": Setting("Hz", "Tustin maps of low-pass corners above it prewarped"),
+}
+"""The numeric settings of `ControllerDesign`, for the files and FMUs that show them
+(`twoinertia.export`)."""
 
 _DOCS = {
     "coef_state": """

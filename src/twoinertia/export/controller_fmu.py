@@ -37,7 +37,7 @@ from pathlib import Path
 
 from twoinertia import __version__
 from twoinertia._docs import fill_doc
-from twoinertia.controller import OUT, ControllerDesign
+from twoinertia.controller import OUT, SETTINGS, ControllerDesign
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams
 
@@ -59,21 +59,10 @@ _SIGNALS = {
     "dw_fb": ("rad/s", "torsional-velocity feedback of the torque PI"),
     "T_s_ref": ("N m", "joint-torque reference T_s* (T_ref, plus d_L_hat in LTC)"),
 }
-# Numeric settings shown as structural parameters: (field, unit, text).
-_PARAMETERS = (
-    ("dt", "s", "sampling period (= the communication step)"),
-    ("f_vel_Hz", "Hz", "drive-side velocity bandwidth"),
-    ("f_dob_Hz", "Hz", "DOB cutoff"),
-    ("f_rfob_Hz", "Hz", "RFOB cutoff"),
-    ("f_ldob_Hz", "Hz", "LDOB cutoff"),
-    ("f_ff_Hz", "Hz", "velocity feed-forward Q_FF cutoff"),
-    ("f_pd_Hz", "Hz", "FF pseudo-differential cutoff"),
-    ("f_torque_Hz", "Hz", "torque PI closed-loop poles"),
-    ("torque_zeta", "", "torque PI damping ratio"),
-    ("K_sig", "rad", "sigmoid gain (eq. 4)"),
-    ("a", "1/rad", "sigmoid steepness (eq. 4)"),
-    ("T_max", "N m", "motor torque limit"),
-)
+# Numeric settings shown as structural parameters (`SETTINGS`); the prewarp
+# corner may be None and is left out.
+_PARAMETERS = tuple(name for name in SETTINGS if name != "prewarp_above_Hz")
+_TEXT = {"dt": "sampling period (= the communication step)"}
 # The nominal plant as structural parameters: PlantParams field -> parameter name.
 _NOMINAL = {"J_M": "J_Mn", "J_L": "J_Ln", "D_M": "D_Mn", "D_L": "D_Ln", "K": "K_n", "eps": "eps_n"}
 _STRUCTURAL = "structural: baked into the coefficients at export"
@@ -153,7 +142,10 @@ def controller_fmu_model(design: ControllerDesign) -> FmuModel:
             )
         )
         lines.append("    r[FMU_VR_fault_code] = s[TWOINERTIA_CONTROLLER_FAULT_CODE];")
-    values = [(name, unit, text, getattr(design, name)) for name, unit, text in _PARAMETERS]
+    values = [
+        (name, SETTINGS[name].unit, _TEXT.get(name, SETTINGS[name].text), getattr(design, name))
+        for name in _PARAMETERS
+    ]
     units = PlantParams.units()
     values += [
         (name, units[f], f"nominal {PARAMETER_TEXT[f]}", getattr(design.nominal, f))

@@ -48,7 +48,7 @@ from pathlib import Path
 from typing import Any
 
 from twoinertia._files import atomic_write
-from twoinertia.controller import ControllerDesign
+from twoinertia.controller import SETTINGS, ControllerDesign
 from twoinertia.errors import ParameterError
 from twoinertia.params import PlantParams, params_from_mapping
 from twoinertia.sensors import VelocityEstimator
@@ -61,21 +61,9 @@ else:  # pragma: no cover
 
 __all__ = ["design_from_mapping", "design_to_toml", "load_design", "save_design"]
 
-_UNITS = {
-    "dt": "s",
-    "f_vel_Hz": "Hz",
-    "f_dob_Hz": "Hz",
-    "f_rfob_Hz": "Hz",
-    "f_ldob_Hz": "Hz",
-    "f_ff_Hz": "Hz",
-    "f_pd_Hz": "Hz",
-    "f_torque_Hz": "Hz",
-    "torque_zeta": "-",
-    "K_sig": "rad",
-    "a": "1/rad",
-    "T_max": "N m; inf: no limit",
-    "prewarp_above_Hz": 'Hz; "none": never',
-}
+_UNITS = {name: s.unit or "-" for name, s in SETTINGS.items()}
+_UNITS["T_max"] += "; inf: no limit"
+_UNITS["prewarp_above_Hz"] += '; "none": never'
 _TABLES = ("nominal", "velocity", "supervisor")
 _SUPERVISOR_UNITS = {"omega_max": "rad/s", "friction_Nm": "N m", "hold_s": "s", "ramp_s": "s"}
 _DERIVED_TOL = 1e-12  # relative: K_P, tau_p and torque_pi written by save_design are exact
