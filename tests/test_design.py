@@ -130,6 +130,15 @@ def test_fixed_settings_that_break_the_criteria_are_rejected() -> None:
         design_controller(TABLE_I, f_vel_Hz=50.0, f_torque_Hz=150.0)
 
 
+def test_forced_design_keeps_the_settings_the_caller_fixed() -> None:
+    # Reference: the caller's own arguments. With force, a failed design warns and returns
+    # one at the fixed settings: each must be the one asked for (the DOB cutoff was once
+    # lost on the way, and replaced by the grid's 2 f_vel).
+    with pytest.warns(RuntimeWarning, match="torque"):
+        d = design_controller(TABLE_I, f_vel_Hz=50.0, f_torque_Hz=150.0, f_dob_Hz=123.0, force=True)
+    assert (d.f_vel_Hz, d.f_torque_Hz, d.f_dob_Hz) == (50.0, 150.0, 123.0)
+
+
 def test_a_plant_too_stiff_for_the_sampling_rate_is_rejected_with_the_reason() -> None:
     stiff = PlantParams(K=3000.0)  # resonance 380 Hz at 2 kHz sampling
     with pytest.raises(DesignError, match="resonance, 380 Hz"):

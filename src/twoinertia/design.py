@@ -210,14 +210,15 @@ def _candidates(
     """
     vels = _VEL_GRID_HZ if f_vel_Hz is None else (float(f_vel_Hz),)
     ratios = _DOB_RATIOS if dob_ratio is None else (float(dob_ratio),)
-    fixed_dob = options.pop("f_dob_Hz", None)
+    fixed_dob = options.get("f_dob_Hz")
+    rest = {k: v for k, v in options.items() if k != "f_dob_Hz"}  # the caller's stay whole
     out = []
     for ratio in ratios if fixed_dob is None else (None,):
         kept = 0
         for f_vel in vels:
             f_dob = fixed_dob if ratio is None else min(f_vel * ratio, 0.45 / dt)
             cand = ControllerDesign(
-                nominal=params, dt=dt, f_vel_Hz=f_vel, f_dob_Hz=f_dob, delay=delay, **options
+                nominal=params, dt=dt, f_vel_Hz=f_vel, f_dob_Hz=f_dob, delay=delay, **rest
             )
             ms, radius = _velocity_ms(_bench_loop(cand, params))
             if ms <= c.max_Ms and radius <= _MARGINAL:

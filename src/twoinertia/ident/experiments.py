@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 from twoinertia.engine import Trace, VelocityPI, n_steps, simulate_plant
 from twoinertia.limits import check_seed
 from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
-from twoinertia.sensors import SensorConfig, quantize_angles
+from twoinertia.sensors import PAPER_ENCODER_BITS, SensorConfig, quantize_angles
 
 __all__ = ["backlash_experiment", "excitation_signal", "frf_experiment"]
 
@@ -142,7 +142,7 @@ def frf_experiment(
     f_min_Hz: float = 1.0,
     f_max_Hz: float = 400.0,
     period_s: float = 1.0,
-    encoder_bits: int | None = 20,
+    encoder_bits: int | None = PAPER_ENCODER_BITS,
     noise_Nm: float = 1e-3,
     preload_Nm: float = 0.3,
     seed: int = 0,
@@ -254,7 +254,7 @@ def backlash_experiment(
     dt: float = 5e-4,
     speed_rad_s: float = 0.15,
     reversal_period_s: float = 0.8,
-    encoder_bits: int | None = 20,
+    encoder_bits: int | None = PAPER_ENCODER_BITS,
     seed: int = 0,
     loop_Hz: float = BACKLASH_LOOP_HZ,
 ) -> dict[str, Any]:

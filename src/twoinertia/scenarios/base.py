@@ -76,6 +76,7 @@ import numpy as np
 
 from twoinertia import limits
 from twoinertia import metrics as tm
+from twoinertia.analysis import STEP_AMPLITUDE_NM, STEP_CUTOFF_HZ  # the paper's step
 from twoinertia.params import ParameterError, PlantParams
 
 if TYPE_CHECKING:  # the controller and the engine pull python-control: imported where run
@@ -100,9 +101,7 @@ __all__ = [
     "SINE_DEFAULTS",
 ]
 
-STEP_AMPLITUDE_NM = 1.0
 STEP_TIME_S = 0.05
-STEP_CUTOFF_HZ = 50.0
 SINE_AMPLITUDE_NM = 1.0
 SINE_FREQ_HZ = 2.0
 SINE_DURATION_S = 2.0
