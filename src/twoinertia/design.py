@@ -210,7 +210,7 @@ def _candidates(
     """
     vels = _VEL_GRID_HZ if f_vel_Hz is None else (float(f_vel_Hz),)
     ratios = _DOB_RATIOS if dob_ratio is None else (float(dob_ratio),)
-    fixed_dob = options.get("f_dob_Hz")
+    fixed_dob: Any = options.get("f_dob_Hz")
     rest = {k: v for k, v in options.items() if k != "f_dob_Hz"}  # the caller's stay whole
     out = []
     for ratio in ratios if fixed_dob is None else (None,):
