@@ -37,8 +37,7 @@ from twoinertia import discretize, model
 from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel
 from twoinertia.controller import COEF, N_DYN, STATE, STATE_SIZE, ControllerDesign, controller_step
-from twoinertia.errors import ParameterError
-from twoinertia.params import PlantParams
+from twoinertia.params import PlantParams, check_type
 from twoinertia.sensors import SensorConfig
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -441,8 +440,7 @@ def linear_loop(
     -------
     LinearLoop
     """
-    if not isinstance(design, ControllerDesign):
-        raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
+    check_type("design", design, ControllerDesign)
     params = params or design.nominal
     delay = design.delay if delay is None else bool(delay)
     A, B, C, ts_row, dth_row = _measured_plant(params, design.dt, delay, sensors)

@@ -66,7 +66,7 @@ from twoinertia.engine import EXTRA, FIG7, N_LOG, LoadServo, Trace, _run, input_
 from twoinertia.errors import ParameterError
 from twoinertia.faults import N_COEF as FAULT_N_COEF
 from twoinertia.faults import N_STATE as FAULT_N_STATE
-from twoinertia.params import PlantParams
+from twoinertia.params import PlantParams, check_type
 from twoinertia.plant import initial_state, plant_table
 from twoinertia.sensors import SensorConfig
 
@@ -614,8 +614,7 @@ def run_batch(
     ParameterError
         A malformed run, mismatched ``dt`` or signal length, a bad metric spec.
     """
-    if not isinstance(metrics, MetricSpec):
-        raise ParameterError(f"metrics must be a MetricSpec, got {type(metrics).__name__}")
+    check_type("metrics", metrics, MetricSpec)
     if bench is not None and not isinstance(bench, BenchConfig):
         raise ParameterError(f"bench must be a BenchConfig or None, got {type(bench).__name__}")
     if servo is not None and not isinstance(servo, LoadServo):

@@ -63,7 +63,13 @@ from twoinertia.controller import ControllerDesign
 from twoinertia.engine import LoadServo, Trace, n_steps, simulate
 from twoinertia.faults import Fault
 from twoinertia.limits import check_seed
-from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
+from twoinertia.params import (
+    ParameterError,
+    PlantParams,
+    check_nonnegative,
+    check_positive,
+    check_type,
+)
 from twoinertia.sensors import PAPER_ENCODER_BITS, SensorConfig
 
 __all__ = ["BenchConfig", "BenchRun", "bench_run", "run_bench"]
@@ -257,8 +263,7 @@ def run_bench(
         stopped the drive before ``config.fault`` started.
     """
     config = BenchConfig() if config is None else config
-    if not isinstance(config, BenchConfig):
-        raise ParameterError(f"config must be a BenchConfig, got {type(config).__name__}")
+    check_type("config", config, BenchConfig)
     n = n_steps(duration, design.dt)
     run = bench_run(design, config, check_seed("seed", seed), n)
     fault = config.fault

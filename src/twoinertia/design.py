@@ -63,7 +63,7 @@ from twoinertia.analysis import (
 )
 from twoinertia.controller import ControllerDesign
 from twoinertia.errors import DesignError, ParameterError
-from twoinertia.params import PlantParams, check_finite, check_positive
+from twoinertia.params import PlantParams, check_finite, check_positive, check_type
 from twoinertia.sensors import VelocityEstimator
 
 __all__ = [
@@ -320,8 +320,7 @@ def design_controller(
         failed and what to change), unless ``force``.
     """
     params = params or PlantParams()
-    if not isinstance(params, PlantParams):
-        raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
+    check_type("params", params, PlantParams)
     dt = check_positive("dt", dt, "s")
     limits.check_plant(params, dt=dt, force=force)
     for key, f in {"f_vel_Hz": f_vel_Hz, **options}.items():

@@ -57,7 +57,7 @@ from twoinertia.controller import FAULT_CODE, OUT, ControllerDesign, supervised_
 from twoinertia.errors import ParameterError, SimulationError
 from twoinertia.faults import N_COEF as FAULT_N_COEF
 from twoinertia.faults import Fault, inject
-from twoinertia.params import PlantParams, check_finite, check_positive
+from twoinertia.params import PlantParams, check_finite, check_positive, check_type
 from twoinertia.plant import initial_state, joint_torque, plant_advance, plant_table
 from twoinertia.sensors import VEL_IDEAL, SensorConfig, quantize, sense
 from twoinertia.supervisor import describe
@@ -802,8 +802,7 @@ def _setup(
     params: PlantParams, duration: float, dt: float, x0: Any, sensors: SensorConfig | None
 ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Validated run set-up: n, plant table and state, sensor coefficients and state."""
-    if not isinstance(params, PlantParams):
-        raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
+    check_type("params", params, PlantParams)
     if sensors is not None and not isinstance(sensors, SensorConfig):
         raise ParameterError(f"sensors must be a SensorConfig, got {type(sensors).__name__}")
     n = n_steps(duration, dt)
@@ -914,8 +913,7 @@ def simulate_plant(
         else:
             fault_coef = fault.coefficients(dt, n, float(sc[0]))
         if servo is not None:
-            if not isinstance(servo, LoadServo):
-                raise ParameterError(f"servo must be a LoadServo, got {type(servo).__name__}")
+            check_type("servo", servo, LoadServo)
             pid = servo.pid(dt)
             servo_coef, servo_state = np.asarray(pid.coef), pid.initial_state()
             theta_ref = input_array("theta_L_ref", servo.theta_L_ref, n, dt)
@@ -1059,8 +1057,7 @@ def simulate(
     SimulationError
         As `simulate_plant` (a supervisor trip that no injected fault explains included).
     """
-    if not isinstance(design, ControllerDesign):
-        raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
+    check_type("design", design, ControllerDesign)
     bits = sensors.encoder_bits if isinstance(sensors, SensorConfig) else None
     if bits is not None and bits != design.supervisor.encoder_bits:
         design = design.replace(supervisor=design.supervisor.replace(encoder_bits=bits))

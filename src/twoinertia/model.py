@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 from twoinertia._docs import fill_doc
 from twoinertia._plant_docs import PLANT_DOCS
 from twoinertia.errors import ParameterError
-from twoinertia.params import PlantParams, check_positive
+from twoinertia.params import PlantParams, check_positive, check_type
 
 if TYPE_CHECKING:  # pragma: no cover
     import control
@@ -122,8 +122,7 @@ def matrices(params: PlantParams, *, contact: bool = True) -> tuple[FloatArray, 
     B : ndarray, shape (4, 2)
         Columns for ``T_M`` and ``T_ext`` (see `INPUTS`).
     """
-    if not isinstance(params, PlantParams):
-        raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
+    check_type("params", params, PlantParams)
     p = params
     A = np.zeros((4, 4))
     A[0, 2] = 1.0

@@ -26,7 +26,7 @@ import math
 import sys
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from twoinertia import limits
 from twoinertia._docs import fill_doc
@@ -45,6 +45,7 @@ __all__ = [
     "check_finite",
     "check_positive",
     "check_nonnegative",
+    "check_type",
     "load_params",
     "load_uncertainty",
     "save_params",
@@ -126,6 +127,36 @@ def check_nonnegative(name: str, value: Any, unit: str = "") -> float:
     {{check}}
     """
     return _check_from_zero(name, value, unit, strict=False)
+
+
+_T = TypeVar("_T")
+
+
+def check_type(name: str, value: object, cls: type[_T]) -> _T:
+    """Return ``value``, or raise naming ``name`` unless it is a ``cls``.
+
+    For the objects a function takes whole (a `PlantParams`, a
+    `twoinertia.controller.ControllerDesign`, ...): a dict or a tuple passed in
+    their place fails here with the class it should have been, not later with
+    an attribute error.
+
+    Parameters
+    ----------
+    name : str
+        The argument, for the message.
+    value : object
+        What was passed.
+    cls : type
+        The class ``value`` must be an instance of (subclasses pass).
+
+    Returns
+    -------
+    object
+        ``value`` itself, typed as ``cls``.
+    """
+    if not isinstance(value, cls):
+        raise ParameterError(f"{name} must be a {cls.__name__}, got {type(value).__name__}")
+    return value
 
 
 # field -> (SI unit, {accepted unit spelling: factor to SI}, positive-only?)

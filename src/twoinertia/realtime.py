@@ -29,6 +29,7 @@ import numpy as np
 from twoinertia._jit import kernel
 from twoinertia.controller import FAULT_CODE, FAULT_LATCHED, OUT, ControllerDesign, supervised_step
 from twoinertia.errors import ParameterError
+from twoinertia.params import check_type
 from twoinertia.sensors import sense
 from twoinertia.supervisor import FaultCode
 
@@ -84,8 +85,7 @@ class RealTimeController:
     """
 
     def __init__(self, design: ControllerDesign) -> None:
-        if not isinstance(design, ControllerDesign):
-            raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
+        check_type("design", design, ControllerDesign)
         if design.velocity.method == "ideal":
             raise ParameterError(
                 "design.velocity is 'ideal', which a real-time controller cannot measure; "

@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from twoinertia import limits
-from twoinertia.params import ParameterError, PlantParams
+from twoinertia.params import ParameterError, PlantParams, check_type
 from twoinertia.scenarios import CASES, CaseResult, base_design, check_claims, discrepancies
 from twoinertia.scenarios.claims import LABELS
 
@@ -340,8 +340,7 @@ def _reproduce(
 
     start = time.perf_counter()
     params = PlantParams() if params is None else params
-    if not isinstance(params, PlantParams):
-        raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
+    check_type("params", params, PlantParams)
     names = _selection(only)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -41,6 +41,7 @@ from twoinertia.blocks import Layout
 from twoinertia.compensation import COMP_INVERSE_DEAD_ZONE, COMP_NONE, COMP_SIGMOID
 from twoinertia.controller import COEF, STATE, ControllerDesign
 from twoinertia.errors import ParameterError
+from twoinertia.params import check_type
 from twoinertia.sensors import SensorConfig
 
 from .csource import c_array, c_double, render, write_sources
@@ -357,8 +358,7 @@ def controller_c_sources(design: ControllerDesign) -> dict[str, str]:
     dict
         File name -> text: `CONTROLLER_HEADER` and `CONTROLLER_SOURCE`.
     """
-    if not isinstance(design, ControllerDesign):
-        raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
+    check_type("design", design, ControllerDesign)
     _check_ported(design)
     coef = np.asarray(design.coef)
     if np.isnan(coef).any():

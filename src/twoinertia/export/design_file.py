@@ -50,7 +50,7 @@ from typing import Any
 from twoinertia._files import atomic_write
 from twoinertia.controller import SETTINGS, ControllerDesign
 from twoinertia.errors import ParameterError
-from twoinertia.params import PlantParams, params_from_mapping
+from twoinertia.params import PlantParams, check_type, params_from_mapping
 from twoinertia.sensors import VelocityEstimator
 from twoinertia.supervisor import Supervisor
 
@@ -276,8 +276,7 @@ def save_design(
     Path
         ``path``.
     """
-    if not isinstance(design, ControllerDesign):
-        raise ParameterError(f"design must be a ControllerDesign, got {type(design).__name__}")
+    check_type("design", design, ControllerDesign)
     p = Path(path)
     if p.suffix == ".toml":
         text = design_to_toml(design, comments)

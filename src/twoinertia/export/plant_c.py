@@ -15,8 +15,7 @@ import os
 from pathlib import Path
 
 from twoinertia import __version__
-from twoinertia.errors import ParameterError
-from twoinertia.params import PlantParams
+from twoinertia.params import PlantParams, check_type
 from twoinertia.plant import MAX_EVENTS_PER_STEP, TAYLOR_ORDER, PlantTables, plant_tables
 
 from .csource import c_array, c_double, render, write_sources
@@ -76,8 +75,7 @@ def plant_c_sources(params: PlantParams, dt: float = 5e-4) -> dict[str, str]:
         values and the timing convention in its comment) and `PLANT_SOURCE`
         (the tables and the propagation).
     """
-    if not isinstance(params, PlantParams):
-        raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
+    check_type("params", params, PlantParams)
     tables = plant_tables(params, dt)
     header = render(
         PLANT_HEADER,

@@ -77,7 +77,7 @@ import numpy as np
 from twoinertia import limits
 from twoinertia import metrics as tm
 from twoinertia.analysis import STEP_AMPLITUDE_NM, STEP_CUTOFF_HZ  # the paper's step
-from twoinertia.params import ParameterError, PlantParams
+from twoinertia.params import ParameterError, PlantParams, check_type
 
 if TYPE_CHECKING:  # the controller and the engine pull python-control: imported where run
     from twoinertia.controller import ControllerDesign
@@ -277,8 +277,7 @@ class Case:
             New values for keys of `defaults`.
         """
         params = PlantParams() if params is None else params
-        if not isinstance(params, PlantParams):
-            raise ParameterError(f"params must be a PlantParams, got {type(params).__name__}")
+        check_type("params", params, PlantParams)
         return self.runner(params, self.settings(**overrides))
 
 
