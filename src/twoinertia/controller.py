@@ -99,7 +99,7 @@ from twoinertia.observers import (
     ldob_step,
     observer_step,
 )
-from twoinertia.params import PlantParams, check_positive
+from twoinertia.params import PAPER_DT, PlantParams, check_positive
 from twoinertia.sensors import SensorConfig, VelocityEstimator
 from twoinertia.supervisor import (
     COMMAND_NONFINITE,
@@ -446,7 +446,7 @@ class ControllerDesign:
     """
 
     nominal: PlantParams = field(default_factory=PlantParams)
-    dt: float = 5e-4
+    dt: float = PAPER_DT
     f_vel_Hz: float = 100.0
     f_dob_Hz: float = 200.0
     f_rfob_Hz: float = 50.0

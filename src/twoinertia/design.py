@@ -63,7 +63,7 @@ from twoinertia.analysis import (
 )
 from twoinertia.controller import ControllerDesign
 from twoinertia.errors import DesignError, ParameterError
-from twoinertia.params import PlantParams, check_finite, check_positive, check_type
+from twoinertia.params import PAPER_DT, PlantParams, check_finite, check_positive, check_type
 from twoinertia.sensors import VelocityEstimator
 
 __all__ = [
@@ -270,7 +270,7 @@ def _fastest_pi(
 def design_controller(
     params: PlantParams | None = None,
     *,
-    dt: float = 5e-4,
+    dt: float = PAPER_DT,
     delay: bool = True,
     criteria: DesignCriteria | None = None,
     method: str = "criteria",

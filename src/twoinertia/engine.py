@@ -57,7 +57,7 @@ from twoinertia.controller import FAULT_CODE, OUT, ControllerDesign, supervised_
 from twoinertia.errors import ParameterError, SimulationError
 from twoinertia.faults import N_COEF as FAULT_N_COEF
 from twoinertia.faults import Fault, inject
-from twoinertia.params import PlantParams, check_finite, check_positive, check_type
+from twoinertia.params import PAPER_DT, PlantParams, check_finite, check_positive, check_type
 from twoinertia.plant import initial_state, joint_torque, plant_advance, plant_table
 from twoinertia.sensors import VEL_IDEAL, SensorConfig, quantize, sense
 from twoinertia.supervisor import describe
@@ -832,7 +832,7 @@ def simulate_plant(
     params: PlantParams,
     controller: Callable[[int, float, Measurement], float] | Any,
     duration: float,
-    dt: float = 5e-4,
+    dt: float = PAPER_DT,
     *,
     T_Lm: Any = None,
     d_L: Any = None,
@@ -1110,7 +1110,7 @@ def plant_x0(
 
 
 @fill_doc(PLANT_DOCS)
-def plant_iosystem(params: PlantParams, dt: float = 5e-4, *, name: str = "plant") -> Any:
+def plant_iosystem(params: PlantParams, dt: float = PAPER_DT, *, name: str = "plant") -> Any:
     """The exact backlash plant as a discrete python-control ``NonlinearIOSystem``.
 
     One update is one period of the exact event-located propagation

@@ -40,6 +40,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 __all__ = [
+    "PAPER_DT",
     "ParameterError",
     "PlantParams",
     "check_finite",
@@ -50,6 +51,11 @@ __all__ = [
     "load_uncertainty",
     "save_params",
 ]
+
+
+PAPER_DT = 5e-4
+"""The paper's sampling period [s]: "Controllers are discretized by Tustin conversion
+whose sampling frequency is 2 kHz" (Section V). The default ``dt`` everywhere."""
 
 
 def _as_float(name: str, value: Any) -> float:

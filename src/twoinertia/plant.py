@@ -76,7 +76,7 @@ from twoinertia import model
 from twoinertia._docs import fill_doc
 from twoinertia._jit import kernel, kernel_inline
 from twoinertia._plant_docs import PLANT_DOCS
-from twoinertia.params import ParameterError, PlantParams, check_positive
+from twoinertia.params import PAPER_DT, ParameterError, PlantParams, check_positive
 
 __all__ = [
     "FREE",
@@ -226,7 +226,7 @@ class PlantTables(NamedTuple):
 
 @functools.lru_cache(maxsize=256)
 @fill_doc(PLANT_DOCS)
-def plant_tables(params: PlantParams, dt: float = 5e-4) -> PlantTables:
+def plant_tables(params: PlantParams, dt: float = PAPER_DT) -> PlantTables:
     """The plant's matrix exponentials, dynamics and guards by name (cached, read-only).
 
     Parameters
@@ -310,7 +310,7 @@ def plant_tables(params: PlantParams, dt: float = 5e-4) -> PlantTables:
 
 @functools.lru_cache(maxsize=256)
 @fill_doc(PLANT_DOCS)
-def plant_table(params: PlantParams, dt: float = 5e-4) -> np.ndarray:
+def plant_table(params: PlantParams, dt: float = PAPER_DT) -> np.ndarray:
     """Precompute the table every compiled plant kernel takes (cached, read-only).
 
     Parameters

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from twoinertia.params import ParameterError, PlantParams
+from twoinertia.params import PAPER_DT, ParameterError, PlantParams
 
 __all__ = ["Measurement", "simulate_plant_reference", "MODE_FREE", "MODE_PLUS", "MODE_MINUS"]
 
@@ -241,7 +241,7 @@ def simulate_plant_reference(
     params: PlantParams,
     controller: Callable[[int, float, Measurement], float],
     duration: float,
-    dt: float = 5e-4,
+    dt: float = PAPER_DT,
     *,
     T_Lm: InputSpec = None,
     d_L: InputSpec = None,

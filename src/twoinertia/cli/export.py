@@ -16,10 +16,11 @@ from twoinertia.cli._common import (
     print_json,
 )
 from twoinertia.errors import ParameterError
+from twoinertia.params import PAPER_DT
 
 __all__ = ["COMMANDS"]
 
-_DEFAULT_DT = 5e-4
+
 _DESIGN_SUFFIXES = (".toml", ".json")
 
 
@@ -44,7 +45,7 @@ def _controller_design(args: argparse.Namespace) -> Any:
 
     options = {"mode": args.mode} if args.mode is not None else {}
     compensation = args.compensation or "none"
-    dt = _DEFAULT_DT if args.dt is None else args.dt
+    dt = PAPER_DT if args.dt is None else args.dt
     design = design_controller(
         plant_params(args.params, dt=dt),
         dt=dt,
@@ -73,7 +74,7 @@ def run_export(args: argparse.Namespace) -> int:
             if getattr(args, option) is not None:
                 flag = "--" + option.replace("_", "-")
                 raise ParameterError(f"{flag} is for the controller; drop it to export the plant")
-        dt = _DEFAULT_DT if args.dt is None else args.dt
+        dt = PAPER_DT if args.dt is None else args.dt
         params = plant_params(args.params, dt=dt)
         if args.format == "c":
             paths = write_plant_c(params, args.out, dt)  # checks the directory itself
@@ -126,7 +127,7 @@ def _options(p: argparse.ArgumentParser, out: str) -> None:
         type=float,
         default=None,
         metavar="S",
-        help=f"sampling period [s] ({_DEFAULT_DT:g})",
+        help=f"sampling period [s] ({PAPER_DT:g})",
     )
     p.add_argument(
         "--design",

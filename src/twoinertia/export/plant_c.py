@@ -15,7 +15,7 @@ import os
 from pathlib import Path
 
 from twoinertia import __version__
-from twoinertia.params import PlantParams, check_type
+from twoinertia.params import PAPER_DT, PlantParams, check_type
 from twoinertia.plant import MAX_EVENTS_PER_STEP, TAYLOR_ORDER, PlantTables, plant_tables
 
 from .csource import c_array, c_double, render, write_sources
@@ -58,7 +58,7 @@ def _tables_initializer(t: PlantTables) -> str:
     return ",\n".join(f"    .{name} = {text}" for name, text in fields)
 
 
-def plant_c_sources(params: PlantParams, dt: float = 5e-4) -> dict[str, str]:
+def plant_c_sources(params: PlantParams, dt: float = PAPER_DT) -> dict[str, str]:
     """The plant's C99 header and source for ``params`` sampled at ``dt``.
 
     Parameters
@@ -92,7 +92,7 @@ def plant_c_sources(params: PlantParams, dt: float = 5e-4) -> dict[str, str]:
 
 
 def write_plant_c(
-    params: PlantParams, out_dir: str | os.PathLike[str], dt: float = 5e-4
+    params: PlantParams, out_dir: str | os.PathLike[str], dt: float = PAPER_DT
 ) -> list[Path]:
     """Generate the plant's C sources (`plant_c_sources`) and write them into ``out_dir``.
 

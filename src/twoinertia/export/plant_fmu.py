@@ -22,7 +22,7 @@ from pathlib import Path
 
 from twoinertia import __version__
 from twoinertia._docs import fill_doc
-from twoinertia.params import PlantParams
+from twoinertia.params import PAPER_DT, PlantParams
 from twoinertia.plant import plant_tables
 
 from .csource import render
@@ -56,7 +56,7 @@ _IO = (
 )
 
 
-def plant_fmu_model(params: PlantParams, dt: float = 5e-4) -> FmuModel:
+def plant_fmu_model(params: PlantParams, dt: float = PAPER_DT) -> FmuModel:
     """The plant FMU's description for `build_fmu`: variables, sources, step ``dt``.
 
     Parameters
@@ -99,7 +99,7 @@ def plant_fmu_model(params: PlantParams, dt: float = 5e-4) -> FmuModel:
 
 
 @fill_doc(DOCS)
-def build_plant_fmu(params: PlantParams, out: str | os.PathLike[str], dt: float = 5e-4) -> Path:
+def build_plant_fmu(params: PlantParams, out: str | os.PathLike[str], dt: float = PAPER_DT) -> Path:
     """Build the plant FMU (`plant_fmu_model`) and write it to ``out``.
 
     Parameters

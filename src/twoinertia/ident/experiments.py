@@ -41,7 +41,13 @@ from numpy.typing import NDArray
 
 from twoinertia.engine import Trace, VelocityPI, n_steps, simulate_plant
 from twoinertia.limits import check_seed
-from twoinertia.params import ParameterError, PlantParams, check_nonnegative, check_positive
+from twoinertia.params import (
+    PAPER_DT,
+    ParameterError,
+    PlantParams,
+    check_nonnegative,
+    check_positive,
+)
 from twoinertia.sensors import PAPER_ENCODER_BITS, SensorConfig, quantize_angles
 
 __all__ = ["backlash_experiment", "excitation_signal", "frf_experiment"]
@@ -136,7 +142,7 @@ def frf_experiment(
     params: PlantParams,
     *,
     duration: float = 8.0,
-    dt: float = 5e-4,
+    dt: float = PAPER_DT,
     excitation: str = "multisine",
     amplitude_Nm: float = 0.05,
     f_min_Hz: float = 1.0,
@@ -251,7 +257,7 @@ def backlash_experiment(
     params: PlantParams,
     *,
     duration: float = 4.0,
-    dt: float = 5e-4,
+    dt: float = PAPER_DT,
     speed_rad_s: float = 0.15,
     reversal_period_s: float = 0.8,
     encoder_bits: int | None = PAPER_ENCODER_BITS,

@@ -33,14 +33,14 @@ from typing import Any
 import numpy as np
 
 from twoinertia.model import resonances
-from twoinertia.params import PlantParams
+from twoinertia.params import PAPER_DT, PlantParams
 from twoinertia.scenarios.base import DataResult, bench_experiment, data_case
 from twoinertia.scenarios.claims import STANDARD_ERRORS, Claim, Metrics, StandIn, quantity
 from twoinertia.scenarios.findings import Finding, plant_name
 
 __all__ = ["CASES", "CLAIMS", "FINDINGS", "PAPER_F_RESONANCE_HZ", "PAPER_F_ANTIRESONANCE_HZ"]
 
-_DT = 5e-4
+_DT = PAPER_DT
 PAPER_F_RESONANCE_HZ = 71.0
 """Resonance [Hz] the paper's text (Section II-B) gives for Table I."""
 PAPER_F_ANTIRESONANCE_HZ = 57.0

@@ -32,14 +32,14 @@ from typing import Any
 
 import numpy as np
 
-from twoinertia.params import PlantParams
+from twoinertia.params import PAPER_DT, PlantParams
 from twoinertia.scenarios.base import DataResult, bench_experiment, data_case
 from twoinertia.scenarios.claims import Claim, Metrics, StandIn, quantity
 from twoinertia.scenarios.findings import Finding
 
 __all__ = ["CASES", "CLAIMS", "FINDINGS", "DEFAULTS", "eps_resolution", "experiment_resolution"]
 
-_DT = 5e-4
+_DT = PAPER_DT
 DEFAULTS: dict[str, Any] = {
     "speed_rad_s": 0.15,
     "reversal_period_s": 0.8,
