@@ -93,6 +93,7 @@ __all__ = [
     "time_vector",
     "step_reference",
     "sine_reference",
+    "sine_case",
     "step_metrics",
     "sine_metrics",
     "disturbance_metrics",
@@ -603,3 +604,54 @@ def design_settings(design: ControllerDesign) -> dict[str, Any]:
         "f_vel_Hz": design.f_vel_Hz,
         "f_torque_Hz": design.f_torque_Hz,
     }
+
+
+def sine_case(
+    name: str,
+    figure: str,
+    description: str,
+    defaults: dict[str, Any],
+    *,
+    bench: bool = False,
+    tuned: bool = False,
+) -> Case:
+    """A case of the paper's sine reference (`SINE_DEFAULTS`, eps 6 mrad unless set).
+
+    The design (`design_for`, with the case's ``compensation`` and, when set,
+    ``K_sig`` and ``a``) follows the sine through the dead zone in `run_loop`:
+    the ideal Section IV loop (Fig. 9), or the bench (Figs. 12, 13, 17), whose
+    cases also take the noise ``seed`` (default 0) and report the RFOB's
+    `estimation_metrics` beside `sine_metrics`.
+
+    Parameters
+    ----------
+    name, figure, description : str
+        The case's name, paper figure and one-line description.
+    defaults : dict
+        Settings on top of the sine's (``compensation``, ``f_pd_Hz``, ``eps_mrad``...).
+    bench : bool
+        Run on the simulated bench instead of the ideal loop.
+    tuned : bool
+        Tune ``K_sig`` to the nominal eps (`ControllerDesign.with_tuned_sigmoid`).
+
+    Returns
+    -------
+    Case
+    """
+
+    def run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+        changes = {k: s[k] for k in ("compensation", "K_sig", "a") if k in s}
+        design = design_for(params, s, **changes)
+        if tuned:
+            design = design.with_tuned_sigmoid(s["a"])
+        t = time_vector(s["duration_s"], design.dt)
+        ref = sine_reference(t, s["amplitude_Nm"], s["freq_Hz"])
+        tr = run_loop(params, s, design, ref, bench=bench)
+        m = sine_metrics(tr)
+        if bench:
+            m.update(estimation_metrics(tr, design))
+        return CaseResult(name, figure, {"response": tr}, m, {**s, **design_settings(design)})
+
+    noise = {"seed": 0} if bench else {}
+    full = {**SINE_DEFAULTS, "eps_mrad": EPS_PAPER_MRAD, **noise, **defaults}
+    return Case(name, figure, description, full, run)

@@ -11,20 +11,10 @@ compensation tries to recover. The FF pseudo-differential is the design's
 
 from __future__ import annotations
 
-from typing import Any
-
-from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import (
     EPS_PAPER_MRAD,
-    SINE_DEFAULTS,
     Case,
-    CaseResult,
-    design_for,
-    design_settings,
-    run_loop,
-    sine_metrics,
-    sine_reference,
-    time_vector,
+    sine_case,
 )
 from twoinertia.scenarios.claims import (
     STUCK_EXTRA_S,
@@ -41,23 +31,8 @@ __all__ = ["CASES", "CLAIMS", "FINDINGS"]
 
 
 def _make(name: str, compensation: str, eps_mrad: float, what: str) -> Case:
-    def run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
-        design = design_for(params, s, compensation=s["compensation"])
-        t = time_vector(s["duration_s"], design.dt)
-        ref = sine_reference(t, s["amplitude_Nm"], s["freq_Hz"])
-        tr = run_loop(params, s, design, ref)
-        return CaseResult(
-            name, "Fig. 9", {"response": tr}, sine_metrics(tr), {**s, **design_settings(design)}
-        )
-
-    defaults = {
-        **SINE_DEFAULTS,
-        "eps_mrad": eps_mrad,
-        "compensation": compensation,
-        "f_pd_Hz": 100.0,
-        "servo": True,
-    }
-    return Case(name, "Fig. 9", f"sine 1 N m 2 Hz, ideal simulation, {what}", defaults, run)
+    defaults = {"eps_mrad": eps_mrad, "compensation": compensation, "f_pd_Hz": 100.0, "servo": True}
+    return sine_case(name, "Fig. 9", f"sine 1 N m 2 Hz, ideal simulation, {what}", defaults)
 
 
 NOCOMP, INVDZ, LINEAR = "fig09_sine_nocomp", "fig09_sine_invdz", "fig09_sine_linear"

@@ -36,9 +36,7 @@ from typing import Any
 
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import (
-    EPS_PAPER_MRAD,
     REVERSAL_HALF_WINDOW_S,
-    SINE_DEFAULTS,
     STEP_DEFAULTS,
     Case,
     CaseResult,
@@ -46,11 +44,9 @@ from twoinertia.scenarios.base import (
     design_settings,
     estimation_metrics,
     run_loop,
-    sine_metrics,
-    sine_reference,
+    sine_case,
     step_case_ref,
     step_metrics,
-    time_vector,
 )
 from twoinertia.scenarios.claims import (
     MOTOR_TORQUE_NOISE_NM,
@@ -68,7 +64,7 @@ from twoinertia.scenarios.fig10 import (
 )
 from twoinertia.scenarios.findings import Finding
 
-__all__ = ["CASES", "CLAIMS", "FINDINGS", "make_sine_bench_case", "spikes"]
+__all__ = ["CASES", "CLAIMS", "FINDINGS", "spikes"]
 
 
 def _run_step(params: PlantParams, s: dict[str, Any]) -> CaseResult:
@@ -82,41 +78,6 @@ def _run_step(params: PlantParams, s: dict[str, Any]) -> CaseResult:
     )
 
 
-def make_sine_bench_case(
-    name: str, figure: str, description: str, defaults: dict[str, Any], tuned: bool = False
-) -> Case:
-    """A sine case on the bench; ``tuned`` sets ``K_sig`` by the Section VI rule.
-
-    Parameters
-    ----------
-    name, figure, description : str
-        The case's name, paper figure and one-line description.
-    defaults : dict
-        Settings on top of the sine's and the bench's (``compensation``, ``f_pd_Hz``...).
-    tuned : bool
-        Tune ``K_sig`` to the nominal eps (`ControllerDesign.with_tuned_sigmoid`).
-    """
-
-    def run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
-        changes: dict[str, Any] = {"compensation": s["compensation"]}
-        if "K_sig" in s:
-            changes["K_sig"] = s["K_sig"]
-        if "a" in s:
-            changes["a"] = s["a"]
-        design = design_for(params, s, **changes)
-        if tuned:
-            design = design.with_tuned_sigmoid(s["a"])
-        t = time_vector(s["duration_s"], design.dt)
-        ref = sine_reference(t, s["amplitude_Nm"], s["freq_Hz"])
-        tr = run_loop(params, s, design, ref, bench=True)
-        m = sine_metrics(tr)
-        m.update(estimation_metrics(tr, design))
-        return CaseResult(name, figure, {"response": tr}, m, {**s, **design_settings(design)})
-
-    full = {**SINE_DEFAULTS, "eps_mrad": EPS_PAPER_MRAD, "seed": 0, **defaults}
-    return Case(name, figure, description, full, run)
-
-
 CASES = (
     Case(
         "fig11_step_bench",
@@ -125,17 +86,19 @@ CASES = (
         {**STEP_DEFAULTS, "duration_s": 0.5, "eps_mrad": 0.0, "seed": 0},
         _run_step,
     ),
-    make_sine_bench_case(
+    sine_case(
         "fig12_sine_nocomp_bench",
         "Fig. 12",
         "sine 1 N m 2 Hz on the bench with backlash, no compensation (FF PD 100 Hz)",
         {"compensation": "none", "f_pd_Hz": 100.0},
+        bench=True,
     ),
-    make_sine_bench_case(
+    sine_case(
         "fig13_sine_invdz_bench",
         "Figs. 13, 14(a)",
         "sine 1 N m 2 Hz on the bench, inverse dead zone, FF PD lowered to 10 Hz",
         {"compensation": "inverse_dead_zone", "f_pd_Hz": 10.0},
+        bench=True,
     ),
     make_disturbance_case("fig15_disturbance_jtc_bench", "Fig. 15", "jtc", 0.25, bench=True),
     make_disturbance_case("fig15_disturbance_ltc_bench", "Fig. 15", "ltc", 0.25, bench=True),

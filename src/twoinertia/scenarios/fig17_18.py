@@ -26,6 +26,7 @@ from collections.abc import Callable
 
 from twoinertia.compensation import PAPER_SIGMOID, SigmoidModel
 from twoinertia.params import PlantParams
+from twoinertia.scenarios.base import sine_case
 from twoinertia.scenarios.claims import (
     MOTOR_TORQUE_NOISE_NM,
     TORQUE_NOISE_NM,
@@ -36,7 +37,7 @@ from twoinertia.scenarios.claims import (
     at_most,
     quantity,
 )
-from twoinertia.scenarios.fig11_15 import make_sine_bench_case, spikes
+from twoinertia.scenarios.fig11_15 import spikes
 from twoinertia.scenarios.fig16 import preset_label
 from twoinertia.scenarios.findings import Finding
 
@@ -48,7 +49,7 @@ INVDZ = "fig13_sine_invdz_bench"
 NOCOMP = "fig12_sine_nocomp_bench"
 
 CASES = (
-    make_sine_bench_case(
+    sine_case(
         PAPER,
         "Figs. 17, 18, 14(b)",
         "sine 1 N m 2 Hz on the bench, sigmoid model, paper preset K_sig = 0.050, a = 5000, "
@@ -59,14 +60,16 @@ CASES = (
             "K_sig": float(PAPER_SIGMOID.K_sig),
             "a": float(PAPER_SIGMOID.a),
         },
+        bench=True,
     ),
-    make_sine_bench_case(
+    sine_case(
         TUNED,
         "Figs. 17, 18, 14(b)",
         "sine 1 N m 2 Hz on the bench, sigmoid model, a = 5000 and K_sig tuned to eps "
         "(Section VI rule), FF PD 10 Hz",
         {"compensation": "sigmoid", "f_pd_Hz": 10.0, "a": float(PAPER_SIGMOID.a)},
         tuned=True,
+        bench=True,
     ),
 )
 
