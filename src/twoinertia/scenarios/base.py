@@ -94,6 +94,7 @@ __all__ = [
     "step_reference",
     "sine_reference",
     "sine_case",
+    "step_case",
     "step_metrics",
     "sine_metrics",
     "disturbance_metrics",
@@ -655,3 +656,39 @@ def sine_case(
     noise = {"seed": 0} if bench else {}
     full = {**SINE_DEFAULTS, "eps_mrad": EPS_PAPER_MRAD, **noise, **defaults}
     return Case(name, figure, description, full, run)
+
+
+def step_case(
+    name: str, figure: str, description: str, defaults: dict[str, Any], *, bench: bool = False
+) -> Case:
+    """A case of the paper's filtered step (`STEP_DEFAULTS`), on the ideal loop or the bench.
+
+    The base design follows the step in `run_loop` and is judged by
+    `step_metrics`: on the ideal Section IV loop (Fig. 8, free or servo-held
+    load per ``servo``), or on the bench (Fig. 11), whose cases also report
+    the RFOB's `estimation_metrics`.
+
+    Parameters
+    ----------
+    name, figure, description : str
+        The case's name, paper figure and one-line description.
+    defaults : dict
+        Settings on top of the step's (``duration_s``, ``eps_mrad``, ``servo``, ``seed``...).
+    bench : bool
+        Run on the simulated bench instead of the ideal loop.
+
+    Returns
+    -------
+    Case
+    """
+
+    def run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
+        design = design_for(params, s)
+        _, ref = step_case_ref(s, design.dt)
+        tr = run_loop(params, s, design, ref, bench=bench)
+        m = step_metrics(tr, s["t_step_s"], s["amplitude_Nm"])
+        if bench:
+            m.update(estimation_metrics(tr, design))
+        return CaseResult(name, figure, {"response": tr}, m, {**s, **design_settings(design)})
+
+    return Case(name, figure, description, {**STEP_DEFAULTS, **defaults}, run)

@@ -27,13 +27,12 @@ from twoinertia.scenarios.base import (
     STEP_DEFAULTS,
     TRANSIENT_WINDOW_S,
     Case,
-    CaseResult,
     DataResult,
     base_design,
     data_case,
-    design_for,
     design_settings,
     run_loop,
+    step_case,
     step_case_ref,
     step_metrics,
 )
@@ -57,25 +56,12 @@ _DEFAULTS: dict[str, Any] = {**STEP_DEFAULTS, "duration_s": 0.5, "eps_mrad": 0.0
 
 
 def _make(name: str, servo: bool) -> Case:
-    def run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
-        design = design_for(params, s)
-        t, ref = step_case_ref(s, design.dt)
-        tr = run_loop(params, s, design, ref)
-        return CaseResult(
-            name,
-            "Fig. 8",
-            {"response": tr},
-            step_metrics(tr, s["t_step_s"], s["amplitude_Nm"]),
-            {**s, **design_settings(design)},
-        )
-
     what = "held by the load-side PID servo" if servo else "free (no load-side servo)"
-    return Case(
+    return step_case(
         name,
         "Fig. 8",
         f"JTC step response, ideal simulation, load {what}",
         {**_DEFAULTS, "servo": servo},
-        run,
     )
 
 

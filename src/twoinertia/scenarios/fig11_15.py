@@ -32,21 +32,11 @@ envelope of the drive), by more than the motor-torque noise.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
 
-from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import (
     REVERSAL_HALF_WINDOW_S,
-    STEP_DEFAULTS,
-    Case,
-    CaseResult,
-    design_for,
-    design_settings,
-    estimation_metrics,
-    run_loop,
     sine_case,
-    step_case_ref,
-    step_metrics,
+    step_case,
 )
 from twoinertia.scenarios.claims import (
     MOTOR_TORQUE_NOISE_NM,
@@ -67,24 +57,13 @@ from twoinertia.scenarios.findings import Finding
 __all__ = ["CASES", "CLAIMS", "FINDINGS", "spikes"]
 
 
-def _run_step(params: PlantParams, s: dict[str, Any]) -> CaseResult:
-    design = design_for(params, s)
-    t, ref = step_case_ref(s, design.dt)
-    tr = run_loop(params, s, design, ref, bench=True)
-    m = step_metrics(tr, s["t_step_s"], s["amplitude_Nm"])
-    m.update(estimation_metrics(tr, design))
-    return CaseResult(
-        "fig11_step_bench", "Fig. 11", {"response": tr}, m, {**s, **design_settings(design)}
-    )
-
-
 CASES = (
-    Case(
+    step_case(
         "fig11_step_bench",
         "Fig. 11",
         "JTC step on the bench (eps = 0): RFOB estimate vs torque sensor",
-        {**STEP_DEFAULTS, "duration_s": 0.5, "eps_mrad": 0.0, "seed": 0},
-        _run_step,
+        {"duration_s": 0.5, "eps_mrad": 0.0, "seed": 0},
+        bench=True,
     ),
     sine_case(
         "fig12_sine_nocomp_bench",
