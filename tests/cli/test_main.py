@@ -239,6 +239,16 @@ def test_closed_pipe_ends_quietly() -> None:
     assert proc.stderr == ""
 
 
+def _python(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-c", *args],
+        capture_output=True,
+        text=True,
+        timeout=SUBPROCESS_TIMEOUT_S,
+        check=False,
+    )
+
+
 def test_script_exit_keeps_output_code_and_exit_handlers(tmp_path: Path) -> None:
     # `twoinertia.cli.run` (the console script) leaves through os._exit after the exit
     # handlers and a flush: the piped stdout must be whole, the code main's, and an
@@ -252,34 +262,16 @@ def test_script_exit_keeps_output_code_and_exit_handlers(tmp_path: Path) -> None
         "from twoinertia.cli import run\n"
         "run()\n"
     )
-    ok = subprocess.run(
-        [sys.executable, "-c", script, str(marker), "list", "--json"],
-        capture_output=True,
-        text=True,
-        timeout=SUBPROCESS_TIMEOUT_S,
-        check=False,
-    )
+    ok = _python(script, str(marker), "list", "--json")
     assert ok.returncode == 0, ok.stderr
-    listed = subprocess.run(  # the same command through `main`, returning normally
-        [
-            sys.executable,
-            "-c",
-            "import sys; from twoinertia.cli import main; sys.exit(main(['list', '--json']))",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=SUBPROCESS_TIMEOUT_S,
-        check=True,
+    # the same command through `main`, returning normally
+    listed = _python(
+        "import sys; from twoinertia.cli import main; sys.exit(main(['list', '--json']))"
     )
+    assert listed.returncode == 0, listed.stderr
     assert ok.stdout == listed.stdout
     assert json.loads(ok.stdout)
     assert marker.read_text() == "ran"
-    bad = subprocess.run(
-        [sys.executable, "-c", script, str(marker), "list", "--no-such-flag"],
-        capture_output=True,
-        text=True,
-        timeout=SUBPROCESS_TIMEOUT_S,
-        check=False,
-    )
+    bad = _python(script, str(marker), "list", "--no-such-flag")
     assert bad.returncode == 2
     assert "--no-such-flag" in bad.stderr
