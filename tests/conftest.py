@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import math
 import os
+import subprocess
+import sys
 from collections.abc import Callable
 
 from twoinertia._blas import limit_blas_threads
@@ -64,3 +66,25 @@ def bench_a_pi(
         return T_M
 
     return controller
+
+
+FRESH_PYTHON_TIMEOUT_S = 300  # s: a fresh interpreter may compile the numba kernels first
+
+
+def run_python(
+    code: str,
+    *args: str,
+    cwd: str | os.PathLike[str] | None = None,
+    env: dict[str, str] | None = None,
+    check: bool = False,
+) -> subprocess.CompletedProcess[str]:
+    """``python -c code *args`` in a fresh interpreter (this one's), its text output captured."""
+    return subprocess.run(
+        [sys.executable, "-c", code, *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=FRESH_PYTHON_TIMEOUT_S,
+        check=check,
+    )

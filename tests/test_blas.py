@@ -8,10 +8,8 @@ first ``import numpy``; the probe runs in a fresh interpreter.
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 
-SUBPROCESS_TIMEOUT_S = 120  # s, a fresh interpreter importing the CLI
+from conftest import run_python
 
 _PROBE = """
 import os, sys
@@ -24,14 +22,7 @@ def _probe(**env: str) -> list[str]:
     base = {
         k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
     }
-    proc = subprocess.run(
-        [sys.executable, "-c", _PROBE],
-        env={**base, **env},
-        capture_output=True,
-        text=True,
-        timeout=SUBPROCESS_TIMEOUT_S,
-        check=True,
-    )
+    proc = run_python(_PROBE, env={**base, **env}, check=True)
     return proc.stdout.split()
 
 

@@ -7,8 +7,6 @@ The results are the cases' own (about 3 s for all of them once compiled).
 from __future__ import annotations
 
 import inspect
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +14,7 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from conftest import run_python
 from twoinertia.params import ParameterError
 from twoinertia.plots import FIGURES, faults, paper, save_png
 from twoinertia.scenarios import CASES, CaseResult
@@ -117,7 +116,5 @@ def test_importing_the_plots_does_not_import_matplotlib() -> None:
         "pkg.__path__ = list(spec.submodule_search_locations)\n"
         f"sys.modules['twoinertia'] = pkg\n{code}\n"
     )
-    proc = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, check=True
-    )
+    proc = run_python(script, check=True)
     assert proc.stdout.strip() == "False"

@@ -11,17 +11,15 @@ import os
 import re
 import shlex
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
+from conftest import run_python
 from twoinertia.cli import build_parser, main
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
-SUBPROCESS_TIMEOUT_S = 300  # a cold numba cache compiles the kernels first
 
 
 def _blocks(lang: str) -> list[str]:
@@ -63,14 +61,7 @@ def test_every_python_example_runs(index: int, tmp_path: Path) -> None:
         assert main(["sweep", "ksig_vs_eps", "--out", str(tmp_path / "results"),
                      "--max-runs", "4", "--workers", "1"]) == 0  # fmt: skip
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    proc = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=SUBPROCESS_TIMEOUT_S,
-        env=env,
-    )
+    proc = run_python(code, cwd=tmp_path, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import multiprocessing
 import re
-import subprocess
 import sys
 import textwrap
 from pathlib import Path
@@ -13,6 +12,7 @@ from pathlib import Path
 import pytest
 
 import twoinertia.reproduce as rp
+from conftest import run_python
 from twoinertia.params import ParameterError
 from twoinertia.plots import FIGURES
 from twoinertia.reproduce import reproduce
@@ -20,7 +20,6 @@ from twoinertia.scenarios import CASES, CLAIMS
 from twoinertia.scenarios.fig07 import loop_reports
 
 PNG = b"\x89PNG\r\n\x1a\n"
-SUBPROCESS_TIMEOUT_S = 300  # s, a fresh interpreter loading the kernels
 METRIC_NAMES = (
     "rms_error_Nm",
     "max_error_after_reversal_Nm",
@@ -145,14 +144,7 @@ ONLY = {_THREE_TASKS!r}
 
 def _in_fresh_python(script: str, tmp_path: Path) -> dict:
     """Run ``_PRELUDE + script`` in a new interpreter (cwd ``tmp_path``); its printed JSON."""
-    proc = subprocess.run(
-        [sys.executable, "-c", _PRELUDE + textwrap.dedent(script)],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=SUBPROCESS_TIMEOUT_S,
-        check=False,
-    )
+    proc = run_python(_PRELUDE + textwrap.dedent(script), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
     return json.loads(proc.stdout.strip().splitlines()[-1])
 

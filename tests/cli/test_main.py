@@ -21,6 +21,7 @@ import pytest
 
 import twoinertia.cli
 import twoinertia.model
+from conftest import run_python
 from twoinertia.cli import build_parser, main
 from twoinertia.errors import (
     DesignError,
@@ -94,13 +95,7 @@ LIGHT = {"twoinertia.errors", "twoinertia.params", "twoinertia.limits", "twoiner
 
 
 def test_building_the_parser_imports_no_numerical_module() -> None:
-    proc = subprocess.run(
-        [sys.executable, "-c", _PARSER_IMPORTS, *HEAVY],
-        capture_output=True,
-        text=True,
-        timeout=SUBPROCESS_TIMEOUT_S,
-        check=True,
-    )
+    proc = run_python(_PARSER_IMPORTS, *HEAVY, check=True)
     loaded = set(proc.stdout.split())
     assert loaded - LIGHT == {f"twoinertia.cli.{m}" for m in ("_common", *_CLI_MODULES)} | {
         "twoinertia.cli"
@@ -239,16 +234,6 @@ def test_closed_pipe_ends_quietly() -> None:
     assert proc.stderr == ""
 
 
-def _python(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-c", *args],
-        capture_output=True,
-        text=True,
-        timeout=SUBPROCESS_TIMEOUT_S,
-        check=False,
-    )
-
-
 def test_script_exit_keeps_output_code_and_exit_handlers(tmp_path: Path) -> None:
     # `twoinertia.cli.run` (the console script) leaves through os._exit after the exit
     # handlers and a flush: the piped stdout must be whole, the code main's, and an
@@ -262,16 +247,16 @@ def test_script_exit_keeps_output_code_and_exit_handlers(tmp_path: Path) -> None
         "from twoinertia.cli import run\n"
         "run()\n"
     )
-    ok = _python(script, str(marker), "list", "--json")
+    ok = run_python(script, str(marker), "list", "--json")
     assert ok.returncode == 0, ok.stderr
     # the same command through `main`, returning normally
-    listed = _python(
+    listed = run_python(
         "import sys; from twoinertia.cli import main; sys.exit(main(['list', '--json']))"
     )
     assert listed.returncode == 0, listed.stderr
     assert ok.stdout == listed.stdout
     assert json.loads(ok.stdout)
     assert marker.read_text() == "ran"
-    bad = _python(script, str(marker), "list", "--no-such-flag")
+    bad = run_python(script, str(marker), "list", "--no-such-flag")
     assert bad.returncode == 2
     assert "--no-such-flag" in bad.stderr

@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
-import subprocess
-import sys
 
 import twoinertia.scenarios as sc
+from conftest import run_python
 from twoinertia.plots import FIGURES
 
 FIGURE_MODULES = sorted(
@@ -85,7 +84,5 @@ class Block(importlib.abc.MetaPathFinder):
 sys.meta_path.insert(0, Block())
 import twoinertia.scenarios, twoinertia.plots, twoinertia.report, twoinertia.reproduce
 """
-    proc = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=False
-    )
+    proc = run_python(script)
     assert proc.returncode == 0, proc.stderr[-2000:]
