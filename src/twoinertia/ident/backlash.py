@@ -75,39 +75,65 @@ class BacklashResult:
 
     Attributes
     ----------
-    eps : float
-        Dead-zone half-width by ``method`` [rad].
-    eps_std : float
-        Standard deviation of one traversal's half-width [rad] (NaN for one traversal).
-    eps_ci : (float, float)
-        95 % confidence interval of ``eps`` [rad] (see `BacklashEstimate.ci`).
     method : str
-        The method of ``eps``: ``"contact"``, ``"angles"`` or ``"integral"``.
-    traversals : list of (float, float, float)
-        Per accepted crossing of ``method``: ``t1`` [s], ``t2`` [s], width ``2 eps`` [rad].
-    n_traversals, n_rejected : int
-        Crossings used and not used by ``method``.
+        The method of the result: ``"contact"``, ``"angles"`` or ``"integral"``.
     levels : (float, float)
         The two contact levels of ``theta_M - theta_L`` [rad] (include ``T_s/K``).
     estimates : dict of str to BacklashEstimate
-        Every method that could run (``"contact"`` only with a model).
+        Every method that could run (``"contact"`` only with a model), ``method``
+        among them.
     notes : list of str
         Remarks, among them the expected bias of the paper's methods.
     signals : ContactSignals or None
         Backlash angle and torque of the contact estimate, for plots.
     """
 
-    eps: float
-    eps_std: float
-    eps_ci: tuple[float, float]
     method: str
-    traversals: list[tuple[float, float, float]]
-    n_traversals: int
-    n_rejected: int
     levels: tuple[float, float]
     estimates: dict[str, BacklashEstimate]
     notes: list[str] = field(default_factory=list)
     signals: ContactSignals | None = None
+
+    def __post_init__(self) -> None:
+        if self.method not in self.estimates:
+            raise ParameterError(
+                f"method {self.method!r} has no estimate; estimates: {', '.join(self.estimates)}"
+            )
+
+    @property
+    def chosen(self) -> BacklashEstimate:
+        """The estimate of ``method``, which the properties below read."""
+        return self.estimates[self.method]
+
+    @property
+    def eps(self) -> float:
+        """Dead-zone half-width by ``method`` [rad]."""
+        return self.chosen.eps
+
+    @property
+    def eps_std(self) -> float:
+        """Standard deviation of one traversal's half-width [rad] (NaN for one traversal)."""
+        return self.chosen.eps_std
+
+    @property
+    def eps_ci(self) -> tuple[float, float]:
+        """95 % confidence interval of ``eps`` [rad] (see `BacklashEstimate.ci`)."""
+        return self.chosen.ci
+
+    @property
+    def traversals(self) -> list[tuple[float, float, float]]:
+        """Per accepted crossing of ``method``: ``t1`` [s], ``t2`` [s], width ``2 eps`` [rad]."""
+        return self.chosen.traversals
+
+    @property
+    def n_traversals(self) -> int:
+        """Crossings used by ``method``."""
+        return self.chosen.n_traversals
+
+    @property
+    def n_rejected(self) -> int:
+        """Crossings not used by ``method``."""
+        return self.chosen.n_rejected
 
     def to_dict(self) -> dict[str, Any]:
         """SI floats for JSON (NaN becomes None); every method under ``estimates``."""
@@ -198,19 +224,8 @@ def identify_backlash(
     else:
         estimates.update(paper)
         notes += _notes(estimates, levels, impact, model)
-    best = estimates[chosen]
     return BacklashResult(
-        eps=best.eps,
-        eps_std=best.eps_std,
-        eps_ci=best.ci,
-        method=chosen,
-        traversals=best.traversals,
-        n_traversals=best.n_traversals,
-        n_rejected=best.n_rejected,
-        levels=levels,
-        estimates=estimates,
-        notes=notes,
-        signals=signals,
+        method=chosen, levels=levels, estimates=estimates, notes=notes, signals=signals
     )
 
 
