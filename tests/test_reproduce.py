@@ -262,6 +262,66 @@ def test_a_task_failing_here_still_collects_the_workers(tmp_path: Path) -> None:
     assert out == {"error": "broken case here", "left": 0}
 
 
+@_needs_fork
+def test_the_workers_are_handed_the_parent_s_design(tmp_path: Path) -> None:
+    # Both tasks need the base design; the parent runs its own only once the worker
+    # has taken the other (an event), so a worker surely runs one. Reference: the
+    # design search itself, which must run in the parent alone.
+    out = _in_fresh_python(
+        """
+        import twoinertia.design as design
+        parent, taken = os.getpid(), multiprocessing.get_context("fork").Event()
+        run_task, design_controller = rp._run_task, design.design_controller
+
+        def counted(*args, **kwargs):
+            with open("designed.txt", "a") as f:
+                f.write(f"{os.getpid()}\\n")
+            return design_controller(*args, **kwargs)
+
+        def run_after_the_worker(task, params, out, report):
+            if os.getpid() == parent:
+                assert taken.wait(timeout=120)
+            else:
+                taken.set()
+            with open("ran.txt", "a") as f:
+                f.write(f"{os.getpid()} {task.cases[0]}\\n")
+            return run_task(task, params, out, report)
+
+        design.design_controller = counted
+        rp._run_task = run_after_the_worker
+        reproduce("r", only=["fig11_step_bench", "fig11_fault_jump_bench"], workers=2)
+        print(json.dumps({"parent": parent, "left": len(multiprocessing.active_children())}))
+        """,
+        tmp_path,
+    )
+    assert out["left"] == 0
+    assert (tmp_path / "designed.txt").read_text().split() == [str(out["parent"])]
+    ran = dict(line.split() for line in (tmp_path / "ran.txt").read_text().splitlines())
+    assert len(ran) == 2 and str(out["parent"]) in ran  # the parent and one worker
+
+
+@_needs_fork
+def test_a_failed_design_in_the_parent_is_raised_and_ends_the_workers(tmp_path: Path) -> None:
+    out = _in_fresh_python(
+        """
+        from twoinertia.errors import DesignError
+
+        def fail(params):
+            raise DesignError("no design for this plant")
+
+        rp.base_design = fail
+        try:
+            reproduce("r", only=ONLY, workers=2)
+            error = None
+        except DesignError as exc:
+            error = str(exc)
+        print(json.dumps({"error": error, "left": len(multiprocessing.active_children())}))
+        """,
+        tmp_path,
+    )
+    assert out == {"error": "no design for this plant", "left": 0}
+
+
 def test_workers_must_be_a_positive_integer(tmp_path: Path) -> None:
     for bad in (0, -1, 1.5, True):
         with pytest.raises(ParameterError, match="workers"):

@@ -23,7 +23,7 @@ import numba
 
 F = TypeVar("F", bound=Callable)
 
-__all__ = ["kernel", "kernel_inline"]
+__all__ = ["initialise", "kernel", "kernel_inline"]
 
 
 def kernel(fn: F) -> F:
@@ -40,3 +40,19 @@ def kernel_inline(fn: F) -> F:
     that uses the reference-counting runtime, array views become refcounted.
     """
     return numba.njit(cache=True, _nrt=False, inline="always")(fn)  # type: ignore[call-overload,no-any-return]
+
+
+@kernel
+def _identity(x: float) -> float:
+    return x
+
+
+def initialise() -> None:
+    """Set numba's compiler up in this process, without loading any kernel of the package.
+
+    The first call of any compiled function in a process builds numba's typing
+    and target contexts (measured 0.17 s with the kernels cached), whichever
+    function it is. `twoinertia.reproduce` does it through a trivial cached
+    kernel before forking its workers, so that they inherit it.
+    """
+    _identity(0.0)

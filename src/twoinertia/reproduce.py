@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any
 from twoinertia import limits
 from twoinertia.params import ParameterError, PlantParams, check_type
 from twoinertia.scenarios import CASES, CaseResult, base_design, check_claims, discrepancies
+from twoinertia.scenarios.base import adopt_base_design
 from twoinertia.scenarios.claims import LABELS
 
 if TYPE_CHECKING:
@@ -235,10 +236,13 @@ def _run_all(
 
     Each process takes the next task from a shared counter, the largest
     first (`_largest_first`), so that no process is left with a long task
-    at the end while the other waits. What the parent has loaded (the modules, the base design,
-    matplotlib and its fonts) the children inherit; each child sends its
-    progress as it goes and, at the end, its results (pickled) and paths.
-    A child's failure is raised here with its traceback.
+    at the end while the other waits. The children are forked once
+    scipy.signal is imported and numba's compiler is set up, which every
+    case needs; while the parent then computes the base design (0.3-0.4 s),
+    they import matplotlib and load its fonts (0.3 s), which the parent does
+    at its first figure, and are handed the design when it is done. Each
+    child sends its progress as it goes and, at the end, its results
+    (pickled) and paths. A child's failure is raised here with its traceback.
     """
     results: dict[str, CaseResult] = {}
     paths: dict[str, Path] = {}
@@ -248,10 +252,12 @@ def _run_all(
             results.update(r)
             paths.update(p)
         return results, paths
+    import scipy.signal  # noqa: F401  (the cases filter and discretize with it)
+
+    from twoinertia._jit import initialise
     from twoinertia.plots.style import warm_up
 
-    base_design(params)  # every closed-loop case's controller: computed once, inherited
-    warm_up()
+    initialise()
     tasks = _largest_first(tasks)
     ctx = multiprocessing.get_context("fork")
     counter = ctx.Value("i", 0)
@@ -268,21 +274,30 @@ def _run_all(
             mine[0].update(r)
             mine[1].update(p)
 
-    def child(conn: Connection) -> None:
+    def child(conn: Connection, design: Connection) -> None:
         try:
+            warm_up()
+            given = design.recv()
+            if given is None:  # the parent's design failed, and the parent raises it
+                conn.send(("result", ({}, {})))
+                return
+            adopt_base_design(params, given)
             conn.send(("result", share(lambda kind, msg: conn.send((kind, msg)))))
         except BaseException:
             conn.send(("error", traceback.format_exc()))
         finally:
             conn.close()
 
-    pipes, procs = [], []
+    pipes, designs, procs = [], [], []
     for _ in range(n_proc - 1):
         recv, send = ctx.Pipe(duplex=False)
-        proc = ctx.Process(target=child, args=(send,), daemon=True)
+        design_recv, design_send = ctx.Pipe(duplex=False)
+        proc = ctx.Process(target=child, args=(send, design_recv), daemon=True)
         proc.start()
         send.close()
+        design_recv.close()
         pipes.append(recv)
+        designs.append(design_send)
         procs.append(proc)
     failures: list[str] = []
     answered: set[int] = set()
@@ -310,6 +325,13 @@ def _run_all(
         report(kind, msg)
 
     try:
+        design = None
+        try:
+            design = base_design(params)  # every closed-loop case's controller: computed once
+        finally:
+            for d in designs:
+                d.send(design)
+                d.close()
         r, p = share(report_here)
         results.update(r)
         paths.update(p)

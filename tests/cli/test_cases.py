@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import run_python
 from twoinertia.cli import main
 from twoinertia.errors import ParameterError
 from twoinertia.scenarios import CASES
@@ -257,3 +258,20 @@ def test_a_cold_cache_is_compiled_in_one_process(
     argv = ["reproduce", "--out", str(tmp_path / "r"), "--only", "fig16_models"]
     assert main(argv + ([] if given is None else ["--workers", str(given)])) == 0
     assert seen["workers"] == expected
+
+
+def test_only_the_script_leaves_the_collector_off_after_reproduce(tmp_path: Path) -> None:
+    # Reference: reproduce's contract (it pauses Python's cyclic garbage collector and
+    # turns it back on for a caller that goes on, as `main` returns) and `cli.run`'s,
+    # which ends the process after `main(..., ends_process=True)`.
+    script = (
+        "import gc, sys\n"
+        "from twoinertia.cli import main\n"
+        "argv = ['reproduce', '--only', 'fig16_models', '--out', sys.argv[1]]\n"
+        "code = main(argv, ends_process=sys.argv[2] == 'ends')\n"
+        "print(code, gc.isenabled())\n"
+    )
+    for ends, enabled in (("returns", "True"), ("ends", "False")):
+        proc = run_python(script, str(tmp_path / ends), ends)
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stdout.splitlines()[-1].split() == ["0", enabled]

@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from twoinertia.compensation import tune_K_sig
+from twoinertia.controller import ControllerDesign
 from twoinertia.design import _LDOB_GRID_HZ as LDOB_GRID_HZ
 from twoinertia.design import evaluate_design
 from twoinertia.params import ParameterError, PlantParams
 from twoinertia.scenarios import CASES, CaseResult, base_design, get_case
-from twoinertia.scenarios.base import STUCK_BAND_NM
+from twoinertia.scenarios.base import STUCK_BAND_NM, adopt_base_design
 
 REQUIRED = (
     "fig04_frf",
@@ -138,6 +139,33 @@ def test_base_design_meets_the_design_criteria_in_both_modes() -> None:
     higher = [f for f in LDOB_GRID_HZ if f > d.f_ldob_Hz]
     if higher:
         assert not evaluate_design(d.replace(f_ldob_Hz=min(higher))).meets["Ms_ltc"]
+
+
+def test_an_adopted_base_design_is_returned_without_designing_again(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Reference: adopt_base_design's contract (twoinertia.reproduce hands its forked
+    # workers the parent's design); the cache is emptied for the test and restored.
+    import twoinertia.design
+    import twoinertia.scenarios.base as base
+
+    monkeypatch.setattr(base, "_BASE_DESIGNS", {})
+
+    def no_design(*args: object, **kwargs: object) -> None:
+        raise AssertionError("designed again")
+
+    given = ControllerDesign(f_torque_Hz=7.0)
+    plants = [PlantParams(K=100.0 + i) for i in range(base._N_BASE_DESIGNS + 1)]
+    for p in plants:
+        adopt_base_design(p, given)
+    monkeypatch.setattr(twoinertia.design, "design_controller", no_design)
+    assert base_design(plants[-1]) is given
+    assert plants[0] not in base._BASE_DESIGNS  # the oldest left: the cache stays bounded
+    assert len(base._BASE_DESIGNS) == base._N_BASE_DESIGNS
+    with pytest.raises(ParameterError, match="design must be a ControllerDesign"):
+        adopt_base_design(plants[1], "not a design")  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="params must be a PlantParams"):
+        adopt_base_design("plant", given)  # type: ignore[arg-type]
 
 
 @pytest.fixture(scope="module")

@@ -92,13 +92,16 @@ def _quiet_stdout() -> None:
         os.close(devnull)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None, *, ends_process: bool = False) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
     Parameters
     ----------
     argv : sequence of str, optional
         The arguments after the program name.
+    ends_process : bool
+        The process ends right after (the script, `run`): a command may then
+        skip clean-up nobody would see (``args.ends_process``).
 
     Returns
     -------
@@ -112,6 +115,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse printed usage and message, or --help / --version
         return exc.code if isinstance(exc.code, int) else 2
+    args.ends_process = ends_process
     try:
         # --force: implausible values warn instead of failing, in every check the command reaches.
         force = limits.forced() if getattr(args, "force", False) else contextlib.nullcontext()
@@ -155,7 +159,7 @@ def run() -> None:
     (`twoinertia._files.atomic_write`). `main` itself returns normally, for
     tests and embedding; ``--debug`` tracebacks exit the usual way.
     """
-    code = main()
+    code = main(ends_process=True)
     atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):
         try:

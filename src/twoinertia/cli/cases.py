@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import gc
 import os
 from pathlib import Path
 from typing import Any
@@ -248,6 +249,11 @@ def run_reproduce(args: argparse.Namespace) -> int:
     def started(name: str) -> None:
         progress(f"        running case {name} ...")
 
+    if args.ends_process:
+        # `reproduce` pauses Python's cyclic garbage collector and turns it back on
+        # at the end, which first costs a pass over all the run made (0.09 s):
+        # wasted in a process that ends right after.
+        gc.disable()
     payload = reproduce(
         out, only=only, params=params, progress=tick, started=started, workers=workers
     )

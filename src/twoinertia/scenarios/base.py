@@ -87,6 +87,7 @@ if TYPE_CHECKING:  # the controller and the engine pull python-control: imported
 __all__ = [
     "Case",
     "CaseResult",
+    "adopt_base_design",
     "base_design",
     "data_case",
     "ideal_design",
@@ -314,7 +315,12 @@ def data_case(
 # --------------------------------------------------------------------------- helpers
 
 
-@functools.lru_cache(maxsize=8)
+_BASE_DESIGNS: dict[PlantParams, ControllerDesign] = {}
+"""`base_design`'s cache: the designs of the last `_N_BASE_DESIGNS` plants, oldest first."""
+
+_N_BASE_DESIGNS = 8
+
+
 def base_design(params: PlantParams) -> ControllerDesign:
     """The controller of every case (cached per plant): `design_controller(params)`.
 
@@ -332,9 +338,36 @@ def base_design(params: PlantParams) -> ControllerDesign:
     -------
     ControllerDesign
     """
-    from twoinertia.design import design_controller
+    design = _BASE_DESIGNS.get(params)
+    if design is None:
+        from twoinertia.design import design_controller
 
-    return design_controller(params)
+        design = design_controller(params)
+        adopt_base_design(params, design)
+    return design
+
+
+def adopt_base_design(params: PlantParams, design: ControllerDesign) -> None:
+    """Make ``design`` what `base_design` returns for ``params`` in this process.
+
+    `twoinertia.reproduce` hands its forked workers the design the parent
+    computed, instead of each designing it again.
+
+    Parameters
+    ----------
+    params : PlantParams
+        The nominal plant.
+    design : ControllerDesign
+        ``base_design(params)``, computed in another process.
+    """
+    from twoinertia.controller import ControllerDesign
+
+    check_type("params", params, PlantParams)
+    check_type("design", design, ControllerDesign)
+    _BASE_DESIGNS.pop(params, None)
+    while len(_BASE_DESIGNS) >= _N_BASE_DESIGNS:
+        del _BASE_DESIGNS[next(iter(_BASE_DESIGNS))]
+    _BASE_DESIGNS[params] = design
 
 
 @functools.lru_cache(maxsize=8)
