@@ -54,7 +54,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Generic, TypeVar, overload
 
 from twoinertia.errors import LogError, ParameterError
 from twoinertia.ident._stats import two_levels
@@ -67,6 +67,23 @@ from twoinertia.params import PlantParams
 __all__ = ["METHODS", "BacklashEstimate", "BacklashResult", "identify_backlash"]
 
 METHODS = ("contact", "angles", "integral")
+
+
+T = TypeVar("T")
+
+
+class _OfChosen(Generic[T]):
+    """Attribute ``name`` of a result's chosen estimate (`BacklashResult.chosen`), read-only."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    @overload
+    def __get__(self, result: None, owner: type) -> _OfChosen[T]: ...
+    @overload
+    def __get__(self, result: BacklashResult, owner: type) -> T: ...
+    def __get__(self, result: BacklashResult | None, owner: type) -> _OfChosen[T] | T:
+        return self if result is None else getattr(result.chosen, self.name)
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +103,18 @@ class BacklashResult:
         Remarks, among them the expected bias of the paper's methods.
     signals : ContactSignals or None
         Backlash angle and torque of the contact estimate, for plots.
+    chosen : BacklashEstimate
+        ``estimates[method]``, whose values the next attributes are.
+    eps : float
+        Dead-zone half-width by ``method`` [rad].
+    eps_std : float
+        Standard deviation of one traversal's half-width [rad] (NaN for one traversal).
+    eps_ci : (float, float)
+        95 % confidence interval of ``eps`` [rad] (see `BacklashEstimate.ci`).
+    traversals : list of (float, float, float)
+        Per accepted crossing of ``method``: ``t1`` [s], ``t2`` [s], width ``2 eps`` [rad].
+    n_traversals, n_rejected : int
+        Crossings used and not used by ``method``.
     """
 
     method: str
@@ -93,6 +122,13 @@ class BacklashResult:
     estimates: dict[str, BacklashEstimate]
     notes: list[str] = field(default_factory=list)
     signals: ContactSignals | None = None
+
+    eps = _OfChosen[float]("eps")
+    eps_std = _OfChosen[float]("eps_std")
+    eps_ci = _OfChosen[tuple[float, float]]("ci")
+    traversals = _OfChosen[list[tuple[float, float, float]]]("traversals")
+    n_traversals = _OfChosen[int]("n_traversals")
+    n_rejected = _OfChosen[int]("n_rejected")
 
     def __post_init__(self) -> None:
         if self.method not in self.estimates:
@@ -102,38 +138,8 @@ class BacklashResult:
 
     @property
     def chosen(self) -> BacklashEstimate:
-        """The estimate of ``method``, which the properties below read."""
+        """The estimate of ``method``."""
         return self.estimates[self.method]
-
-    @property
-    def eps(self) -> float:
-        """Dead-zone half-width by ``method`` [rad]."""
-        return self.chosen.eps
-
-    @property
-    def eps_std(self) -> float:
-        """Standard deviation of one traversal's half-width [rad] (NaN for one traversal)."""
-        return self.chosen.eps_std
-
-    @property
-    def eps_ci(self) -> tuple[float, float]:
-        """95 % confidence interval of ``eps`` [rad] (see `BacklashEstimate.ci`)."""
-        return self.chosen.ci
-
-    @property
-    def traversals(self) -> list[tuple[float, float, float]]:
-        """Per accepted crossing of ``method``: ``t1`` [s], ``t2`` [s], width ``2 eps`` [rad]."""
-        return self.chosen.traversals
-
-    @property
-    def n_traversals(self) -> int:
-        """Crossings used by ``method``."""
-        return self.chosen.n_traversals
-
-    @property
-    def n_rejected(self) -> int:
-        """Crossings not used by ``method``."""
-        return self.chosen.n_rejected
 
     def to_dict(self) -> dict[str, Any]:
         """SI floats for JSON (NaN becomes None); every method under ``estimates``."""
