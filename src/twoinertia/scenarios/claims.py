@@ -52,6 +52,7 @@ __all__ = [
     "evaluate",
     "quantity",
     "versus",
+    "within_resolution",
 ]
 
 Metrics = Mapping[str, Mapping[str, float]]
@@ -203,6 +204,23 @@ def versus(a: Mapping[str, float], b: Mapping[str, float], metric: str, unit: st
         Its unit.
     """
     return f"{quantity(a[metric], unit)} vs {quantity(b[metric], unit)}"
+
+
+def within_resolution(value: float, reference: float, resolution: float) -> bool:
+    """Whether ``value`` is ``reference`` as far as a measurement of ``resolution`` tells.
+
+    ``|value - reference| <= resolution``: how an identified quantity is judged
+    against the one it should equal, with the identification's own resolution
+    (`twoinertia.scenarios.fig06.eps_resolution`).
+
+    Parameters
+    ----------
+    value, reference : float
+        The two values, in one unit.
+    resolution : float
+        The smallest difference the measurement shows, in that unit.
+    """
+    return abs(value - reference) <= resolution
 
 
 LABELS: dict[str, tuple[str, str]] = {

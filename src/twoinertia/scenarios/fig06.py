@@ -34,7 +34,7 @@ import numpy as np
 
 from twoinertia.params import PAPER_DT, PlantParams
 from twoinertia.scenarios.base import DataResult, bench_experiment, data_case
-from twoinertia.scenarios.claims import Claim, Metrics, StandIn, quantity
+from twoinertia.scenarios.claims import Claim, Metrics, StandIn, quantity, within_resolution
 from twoinertia.scenarios.findings import Finding
 
 __all__ = ["CASES", "CLAIMS", "FINDINGS", "DEFAULTS", "eps_resolution", "experiment_resolution"]
@@ -127,7 +127,7 @@ CASES = (
 
 def _c_eps(m: Metrics) -> tuple[bool, str]:
     b = m["fig06_backlash"]
-    ok = abs(b["eps_identified_mrad"] - b["eps_true_mrad"]) <= b["eps_resolution_mrad"]
+    ok = within_resolution(b["eps_identified_mrad"], b["eps_true_mrad"], b["eps_resolution_mrad"])
     return ok, (
         f"identified eps {quantity(b['eps_identified_mrad'], 'mrad')} (eq. (1) integral "
         f"{quantity(b['eps_identified_integral_mrad'], 'mrad')}) over "

@@ -28,7 +28,7 @@ from twoinertia.compensation import (
 )
 from twoinertia.params import PlantParams
 from twoinertia.scenarios.base import DataResult, data_case
-from twoinertia.scenarios.claims import Claim, Metrics, StandIn, quantity
+from twoinertia.scenarios.claims import Claim, Metrics, StandIn, quantity, within_resolution
 from twoinertia.scenarios.fig06 import experiment_resolution
 from twoinertia.scenarios.findings import Finding
 
@@ -99,20 +99,19 @@ def preset_label(model: SigmoidModel = PAPER_SIGMOID) -> str:
 
 def _c_preset(m: Metrics) -> tuple[bool, str]:
     g = m["fig16_models"]
-    ok = abs(g["intercept_paper_mrad"] - g["eps_mrad"]) <= g["eps_resolution_mrad"]
-    return ok, (
-        f"tangent intercept of {preset_label()}: "
-        f"{quantity(g['intercept_paper_mrad'], 'mrad')}; identified eps "
-        f"{quantity(g['eps_mrad'], 'mrad')} (resolved to "
-        f"{quantity(g['eps_resolution_mrad'], 'mrad')}); the rule gives K_sig = "
-        f"{g['K_sig_tuned']:.4f}"
-    )
+    x, eps, res = g["intercept_paper_mrad"], g["eps_mrad"], g["eps_resolution_mrad"]
+    parts = [
+        f"tangent intercept of {preset_label()}: {quantity(x, 'mrad')}",
+        f"identified eps {quantity(eps, 'mrad')} (resolved to {quantity(res, 'mrad')})",
+        f"the rule gives K_sig = {g['K_sig_tuned']:.4f}",
+    ]
+    return within_resolution(x, eps, res), "; ".join(parts)
 
 
 def _why_preset(m: Metrics, params: PlantParams) -> str:
     g = m["fig16_models"]
     x, eps = g["intercept_paper_mrad"], g["eps_mrad"]
-    if abs(x - 2.0 * eps) <= g["eps_resolution_mrad"]:
+    if within_resolution(x, 2.0 * eps, g["eps_resolution_mrad"]):
         what = (
             f"it matches the full play 2 eps = {2.0 * eps:g} mrad: the rule applied to the "
             "full play instead of the half-width."
