@@ -24,6 +24,7 @@ from twoinertia.design import (
     design_summary,
     evaluate_design,
     ideal_variant,
+    pole_placement_summary,
 )
 from twoinertia.errors import DesignError, ParameterError
 from twoinertia.params import PlantParams
@@ -97,7 +98,7 @@ def test_the_wave_1_design_fails_the_step_criterion_as_the_issue_measured() -> N
 def test_the_paper_s_pole_placement_is_available_and_reported(design: ControllerDesign) -> None:
     pp = design_controller(TABLE_I, method="pole_placement")
     assert pp.torque_zeta == 1.0
-    s = design_summary(design, paper=True)["paper_pole_placement"]
+    s = pole_placement_summary(design)
     assert s["f_torque_Hz"] == pp.f_torque_Hz
     assert set(s["step"]) == {"overshoot_pct", "settling_time_s", "peak_T_M_Nm"}
 

@@ -74,6 +74,7 @@ __all__ = [
     "evaluate_design",
     "ideal_loop",
     "ideal_variant",
+    "pole_placement_summary",
 ]
 
 _VEL_GRID_HZ = tuple(float(f) for f in np.geomspace(200.0, 20.0, 11))
@@ -600,9 +601,11 @@ def design_summary(
     *,
     criteria: DesignCriteria | None = None,
     sigmoid_a: float | None = None,
-    paper: bool = False,
 ) -> dict[str, Any]:
     """Everything ``twoinertia design`` reports about ``design``, JSON-ready.
+
+    The command adds `pole_placement_summary` under ``paper_pole_placement``
+    when ``design`` is not itself the paper's pole placement.
 
     Parameters
     ----------
@@ -616,9 +619,6 @@ def design_summary(
     sigmoid_a : float, optional
         Steepness ``a`` [1/rad] of the sigmoid model tuned for ``params.eps``
         by the Section VI rule (default that of the paper's preset).
-    paper : bool
-        Also design by the paper's pole placement and report it under
-        ``paper_pole_placement`` (its settings, step and margins).
 
     Returns
     -------
@@ -679,32 +679,57 @@ def design_summary(
         "sigmoid": {**sigmoid(sig), "eps": params.eps},
         "sigmoid_paper_preset": sigmoid(PAPER_SIGMOID),
     }
-    if paper:
-        try:
-            pp = design_controller(
-                params,
-                dt=design.dt,
-                delay=design.delay,
-                criteria=c,
-                method="pole_placement",
-                velocity=design.velocity,
-            )
-        except DesignError as exc:
-            out["paper_pole_placement"] = {"error": str(exc)}
-        else:
-            pev = evaluate_design(pp, params, c)
-            out["paper_pole_placement"] = {
-                "f_vel_Hz": pp.f_vel_Hz,
-                "f_dob_Hz": pp.f_dob_Hz,
-                "f_torque_Hz": pp.f_torque_Hz,
-                "torque_pi": pp.torque_pi,
-                "step": pev.step_bench,
-                "step_ideal": pev.step_ideal,
-                "margins": {
-                    "Ms_jtc": pev.Ms_jtc,
-                    "Ms_ltc": pev.Ms_ltc,
-                    "Ms_velocity": pev.Ms_velocity,
-                },  # fmt: skip
-                "meets": pev.meets,
-            }
     return out
+
+
+def pole_placement_summary(
+    design: ControllerDesign,
+    params: PlantParams | None = None,
+    criteria: DesignCriteria | None = None,
+) -> dict[str, Any]:
+    """The paper's pole-placement design beside ``design``: its settings, steps and margins.
+
+    Designed by ``design_controller(..., method="pole_placement")`` for the same
+    plant, sampling period, delay and velocity estimator, and evaluated against
+    the same criteria; JSON-ready.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The design it is compared with.
+    params : PlantParams, optional
+        Plant of both (default ``design.nominal``).
+    criteria : DesignCriteria, optional
+        Default `DesignCriteria()`.
+
+    Returns
+    -------
+    dict
+        ``f_vel_Hz``, ``f_dob_Hz``, ``f_torque_Hz``, ``torque_pi``, ``step``,
+        ``step_ideal``, ``margins`` (``Ms_jtc``, ``Ms_ltc``, ``Ms_velocity``) and
+        ``meets``; or ``{"error": ...}`` when the paper's rule finds no design.
+    """
+    params = params or design.nominal
+    c = criteria or DesignCriteria()
+    try:
+        pp = design_controller(
+            params,
+            dt=design.dt,
+            delay=design.delay,
+            criteria=c,
+            method="pole_placement",
+            velocity=design.velocity,
+        )
+    except DesignError as exc:
+        return {"error": str(exc)}
+    pev = evaluate_design(pp, params, c)
+    return {
+        "f_vel_Hz": pp.f_vel_Hz,
+        "f_dob_Hz": pp.f_dob_Hz,
+        "f_torque_Hz": pp.f_torque_Hz,
+        "torque_pi": pp.torque_pi,
+        "step": pev.step_bench,
+        "step_ideal": pev.step_ideal,
+        "margins": {"Ms_jtc": pev.Ms_jtc, "Ms_ltc": pev.Ms_ltc, "Ms_velocity": pev.Ms_velocity},
+        "meets": pev.meets,
+    }

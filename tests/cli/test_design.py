@@ -15,7 +15,12 @@ import numpy as np
 import pytest
 
 from twoinertia.cli import main
-from twoinertia.design import DesignCriteria, design_controller, design_summary
+from twoinertia.design import (
+    DesignCriteria,
+    design_controller,
+    design_summary,
+    pole_placement_summary,
+)
 from twoinertia.params import PlantParams
 from twoinertia.sensors import DEFAULT_VELOCITY_CUTOFF_HZ
 
@@ -49,7 +54,8 @@ def table_I_json() -> dict:
 
 def test_json_is_the_design_summary(table_I_json: dict) -> None:
     p = PlantParams()
-    ref = design_summary(design_controller(p), p, paper=True)
+    design = design_controller(p)
+    ref = {**design_summary(design, p), "paper_pole_placement": pole_placement_summary(design, p)}
     assert ref["design"]["T_max"] == np.inf  # no torque limit: strict JSON has null
     assert table_I_json["design"].pop("T_max") is None
     ref["design"].pop("T_max")

@@ -12,7 +12,10 @@ __all__ = ["COMMANDS"]
 
 
 def run_design(args: argparse.Namespace) -> int:
-    """Design for the plant and print `twoinertia.design.design_summary` (``--json``) or text.
+    """Design for the plant; print `twoinertia.design.design_summary` (``--json``) or text.
+
+    Unless the design is the paper's pole placement, the summary carries that one
+    beside it (`twoinertia.design.pole_placement_summary`, ``paper_pole_placement``).
 
     Parameters
     ----------
@@ -20,7 +23,12 @@ def run_design(args: argparse.Namespace) -> int:
         ``params``, ``json``, ``sigmoid_a``, ``velocity``, ``velocity_cutoff_Hz``,
         ``no_delay``, ``method``, ``max_Ms``, ``max_overshoot_pct``, ``force``.
     """
-    from twoinertia.design import DesignCriteria, design_controller, design_summary
+    from twoinertia.design import (
+        DesignCriteria,
+        design_controller,
+        design_summary,
+        pole_placement_summary,
+    )
     from twoinertia.sensors import VelocityEstimator
 
     params = plant_params(args.params, dt=limits.default_dt())
@@ -41,13 +49,9 @@ def run_design(args: argparse.Namespace) -> int:
         method=args.method,
         force=args.force,
     )
-    out = design_summary(
-        design,
-        params,
-        criteria=criteria,
-        sigmoid_a=args.sigmoid_a,
-        paper=args.method != "pole_placement",
-    )
+    out = design_summary(design, params, criteria=criteria, sigmoid_a=args.sigmoid_a)
+    if args.method != "pole_placement":
+        out["paper_pole_placement"] = pole_placement_summary(design, params, criteria)
     if args.json:
         print_json(out)
         return 0
