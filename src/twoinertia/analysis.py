@@ -326,8 +326,20 @@ class LinearLoop:
         Returns
         -------
         tuple of ndarray
-            The unobservable absolute angle of the load is removed.
+            The unobservable absolute angle of the load is removed. At
+            ``gain = 1`` computed once per loop and read-only (a design search
+            asks for the poles and then the step of the same loop).
         """
+        return self._designed_closed_loop if gain == 1.0 else self._closed_loop(gain)
+
+    @functools.cached_property
+    def _designed_closed_loop(self) -> tuple[np.ndarray, ...]:
+        out = self._closed_loop(1.0)
+        for a in out:
+            a.flags.writeable = False
+        return out
+
+    def _closed_loop(self, gain: float) -> tuple[np.ndarray, ...]:
         Ap, Bp, Cp = self.plant
         Ac, Bc, Cc, Dc = self.controller
         kB = gain * Bp
@@ -767,9 +779,15 @@ def step_response(
     y = np.empty((n, 2))
     nx = A.shape[0]
     _simulate_siso_input(
-        np.ascontiguousarray(A), B[:, 0].copy(), np.ascontiguousarray(C), D[:, 0].copy(),
-        ref, np.zeros(nx), np.zeros(nx), y,
-    )  # fmt: skip
+        np.array(A, order="C"),
+        B[:, 0].copy(),
+        np.array(C, order="C"),
+        D[:, 0].copy(),
+        ref,
+        np.zeros(nx),
+        np.zeros(nx),
+        y,
+    )  # fmt: skip  (writable copies: the loop's matrices are read-only)
     t = np.arange(n) * dt
     T_s, T_M = y[:, 0], y[:, 1]
     finite = bool(np.all(np.isfinite(y)))
