@@ -172,15 +172,23 @@ def test_tasks_keep_the_cases_of_a_figure_together() -> None:
 
 
 def test_shared_tasks_start_with_the_largest() -> None:
-    # Reference: the same registry; the sine task draws three figures, the most of any.
+    # Reference: the same registry; the sine task draws three figures, the most of any,
+    # and fig07_loops is the one heavy case (Case.heavy), drawn no figure.
     tasks = rp._tasks(list(CASES), FIGURES)
     order = rp._largest_first(tasks)
     assert sorted(order, key=tasks.index) == tasks  # a permutation
     assert {f.id for f in order[0].figures} == {"fig12_13", "fig14", "fig17_18"}
-    sizes = [(len(t.figures), len(t.cases)) for t in order]
+    assert [c for c in CASES if CASES[c].heavy] == ["fig07_loops"]
+
+    def size(t: rp._Task) -> tuple[int, int]:
+        return len(t.figures) + sum(CASES[c].heavy for c in t.cases), len(t.cases)
+
+    sizes = [size(t) for t in order]
     assert sizes == sorted(sizes, reverse=True)
-    ones = [t for t in order if (len(t.figures), len(t.cases)) == (1, 1)]
+    ones = [t for t in order if size(t) == (1, 1)]
     assert ones == [t for t in tasks if t in ones]  # ties keep the case order
+    assert ("fig07_loops",) in [t.cases for t in ones]  # handed out with the one-figure tasks
+    assert all(not t.figures for t in order[-2:])  # the light figure-less cases come last
 
 
 @_needs_fork

@@ -199,10 +199,16 @@ def _tasks(names: Sequence[str], figures: Sequence[PaperFigure]) -> list[_Task]:
 def _largest_first(tasks: Sequence[_Task]) -> list[_Task]:
     """``tasks`` by size, largest first, ties in their order.
 
-    The size is a task's figures, then its cases: drawing and encoding a
-    figure (0.1-0.4 s) costs more than a case of the paper (0.01-0.2 s).
+    The size is a task's figures and heavy cases (`Case.heavy`), then its
+    cases: drawing and encoding a figure (0.1-0.4 s) costs more than most
+    cases of the paper (0.01-0.1 s).
     """
-    return sorted(tasks, key=lambda t: (-len(t.figures), -len(t.cases)))
+
+    def size(t: _Task) -> tuple[int, int]:
+        heavy = sum(CASES[c].heavy for c in t.cases)
+        return -(len(t.figures) + heavy), -len(t.cases)
+
+    return sorted(tasks, key=size)
 
 
 Report = Callable[[str, str], None]

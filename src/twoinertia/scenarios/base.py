@@ -241,6 +241,10 @@ class Case:
         the only accepted overrides of `run`.
     runner : callable
         ``runner(params, settings) -> CaseResult``.
+    heavy : bool
+        It takes about as long as drawing a figure (0.1-0.3 s): `twoinertia.reproduce`
+        hands it out with the tasks that draw one. Only the order of the work
+        depends on it, never a result.
     """
 
     name: str
@@ -248,6 +252,7 @@ class Case:
     description: str
     defaults: Mapping[str, Any]
     runner: Runner = field(repr=False, compare=False)
+    heavy: bool = field(default=False, compare=False)
 
     def settings(self, **overrides: Any) -> dict[str, Any]:
         """The defaults with ``overrides`` applied and converted to the default's type.
@@ -290,7 +295,13 @@ DataRun = Callable[[PlantParams, dict[str, Any]], DataResult]
 
 
 def data_case(
-    name: str, figure: str, description: str, defaults: Mapping[str, Any], compute: DataRun
+    name: str,
+    figure: str,
+    description: str,
+    defaults: Mapping[str, Any],
+    compute: DataRun,
+    *,
+    heavy: bool = False,
 ) -> Case:
     """A case without time-domain traces: identification, model curves, loop analysis.
 
@@ -303,13 +314,15 @@ def data_case(
     compute : callable
         ``compute(params, settings) -> (metrics, settings, data)``; the result's
         `CaseResult.table` is the data.
+    heavy : bool
+        As `Case`.
     """
 
     def run(params: PlantParams, s: dict[str, Any]) -> CaseResult:
         metrics, settings, data = compute(params, s)
         return CaseResult(name, figure, {}, metrics, settings, data, primary="data")
 
-    return Case(name, figure, description, defaults, run)
+    return Case(name, figure, description, defaults, run, heavy=heavy)
 
 
 # --------------------------------------------------------------------------- helpers

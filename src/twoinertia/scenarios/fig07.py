@@ -129,6 +129,7 @@ CASES = (
         "pseudo-differential velocities, LTC with the LDOB at the RFOB cutoff",
         {},
         _run,
+        heavy=True,  # a second design search (the pole placement) and six loop analyses
     ),
 )
 CLAIMS: tuple[Claim, ...] = ()
