@@ -191,6 +191,17 @@ def test_shared_tasks_start_with_the_largest() -> None:
     assert all(not t.figures for t in order[-2:])  # the light figure-less cases come last
 
 
+def test_the_workers_first_take_the_tasks_that_need_no_design() -> None:
+    # Reference: Case.uses_base_design of the registry (fig04_frf, fig06_backlash and
+    # fig16_models run no controller of base_design).
+    order = rp._design_free_first(rp._largest_first(rp._tasks(list(CASES), FIGURES)))
+    free = [t.cases for t in order if not rp._uses_base_design(t)]
+    assert free == [("fig04_frf",), ("fig06_backlash",), ("fig16_models",)]
+    assert [t.cases for t in order[: len(free)]] == free
+    rest = order[len(free) :]
+    assert rest == [t for t in rp._largest_first(order) if t in rest]  # still largest first
+
+
 @_needs_fork
 def test_workers_give_the_results_and_files_of_one_process(tmp_path: Path) -> None:
     out = _in_fresh_python(

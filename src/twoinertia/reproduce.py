@@ -211,6 +211,18 @@ def _largest_first(tasks: Sequence[_Task]) -> list[_Task]:
     return sorted(tasks, key=size)
 
 
+def _uses_base_design(task: _Task) -> bool:
+    return any(CASES[c].uses_base_design for c in task.cases)
+
+
+def _design_free_first(tasks: Sequence[_Task]) -> list[_Task]:
+    """``tasks`` with those that need no base design first (`Case.uses_base_design`), in order.
+
+    The workers take them while the parent designs the controller.
+    """
+    return sorted(tasks, key=_uses_base_design)
+
+
 Report = Callable[[str, str], None]
 """``report(kind, message)``: kind ``"started"`` (a case, by name) or ``"done"``."""
 
@@ -244,11 +256,13 @@ def _run_all(
     first (`_largest_first`), so that no process is left with a long task
     at the end while the other waits. The children are forked once
     scipy.signal is imported and numba's compiler is set up, which every
-    case needs; while the parent then computes the base design (0.3-0.4 s),
+    case needs. While the parent then computes the base design (0.3-0.4 s),
     they import matplotlib and load its fonts (0.3 s), which the parent does
-    at its first figure, and are handed the design when it is done. Each
-    child sends its progress as it goes and, at the end, its results
-    (pickled) and paths. A child's failure is raised here with its traceback.
+    at its first figure, and take the tasks that need no design
+    (`_design_free_first`); a child waits for the parent's design before
+    its first task that needs it. Each child sends its progress as it goes
+    and, at the end, its results (pickled) and paths. A child's failure is
+    raised here with its traceback.
     """
     results: dict[str, CaseResult] = {}
     paths: dict[str, Path] = {}
@@ -264,31 +278,39 @@ def _run_all(
     from twoinertia.plots.style import warm_up
 
     initialise()
-    tasks = _largest_first(tasks)
+    tasks = _design_free_first(_largest_first(tasks))
     ctx = multiprocessing.get_context("fork")
     counter = ctx.Value("i", 0)
 
-    def share(rep: Report) -> tuple[dict[str, CaseResult], dict[str, Path]]:
+    def share(
+        rep: Report, ready: Callable[[_Task], bool] = lambda task: True
+    ) -> tuple[dict[str, CaseResult], dict[str, Path]]:
         mine: tuple[dict[str, CaseResult], dict[str, Path]] = ({}, {})
         while True:
             with counter.get_lock():
                 i = counter.value
                 counter.value += 1
-            if i >= len(tasks):
+            if i >= len(tasks) or not ready(tasks[i]):
                 return mine
             r, p = _run_task(tasks[i], params, out, rep)
             mine[0].update(r)
             mine[1].update(p)
 
     def child(conn: Connection, design: Connection) -> None:
+        adopted: list[bool] = []  # [True] once the parent's design is here, [False] if it failed
+
+        def ready(task: _Task) -> bool:
+            """Whether ``task`` can run: the parent's design is awaited first if it needs it."""
+            if not adopted and _uses_base_design(task):
+                given = design.recv()
+                if given is not None:
+                    adopt_base_design(params, given)
+                adopted.append(given is not None)  # None: the parent raises its error
+            return not adopted or adopted[0]
+
         try:
             warm_up()
-            given = design.recv()
-            if given is None:  # the parent's design failed, and the parent raises it
-                conn.send(("result", ({}, {})))
-                return
-            adopt_base_design(params, given)
-            conn.send(("result", share(lambda kind, msg: conn.send((kind, msg)))))
+            conn.send(("result", share(lambda kind, msg: conn.send((kind, msg)), ready)))
         except BaseException:
             conn.send(("error", traceback.format_exc()))
         finally:
@@ -336,7 +358,8 @@ def _run_all(
             design = base_design(params)  # every closed-loop case's controller: computed once
         finally:
             for d in designs:
-                d.send(design)
+                with contextlib.suppress(BrokenPipeError):  # a child done or failed already
+                    d.send(design)
                 d.close()
         r, p = share(report_here)
         results.update(r)

@@ -168,6 +168,27 @@ def test_an_adopted_base_design_is_returned_without_designing_again(
         adopt_base_design("plant", given)  # type: ignore[arg-type]
 
 
+def test_the_cases_marked_free_of_the_base_design_run_without_it(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Reference: Case.uses_base_design, which twoinertia.reproduce relies on to hand
+    # these cases out before the design exists; a closed-loop case shows the check bites.
+    import twoinertia.design
+    import twoinertia.scenarios.base as base
+
+    def no_design(*args: object, **kwargs: object) -> None:
+        raise AssertionError("designed")
+
+    monkeypatch.setattr(base, "_BASE_DESIGNS", {})
+    monkeypatch.setattr(twoinertia.design, "design_controller", no_design)
+    free = [c for c in CASES.values() if not c.uses_base_design]
+    assert [c.name for c in free] == ["fig04_frf", "fig06_backlash", "fig16_models"]
+    for case in free:
+        assert case.run().metrics
+    with pytest.raises(AssertionError, match="designed"):
+        CASES["fig11_step_bench"].run()
+
+
 @pytest.fixture(scope="module")
 def sine_invdz() -> CaseResult:
     return CASES["fig09_sine_invdz"].run()

@@ -243,8 +243,12 @@ class Case:
         ``runner(params, settings) -> CaseResult``.
     heavy : bool
         It takes about as long as drawing a figure (0.1-0.3 s): `twoinertia.reproduce`
-        hands it out with the tasks that draw one. Only the order of the work
-        depends on it, never a result.
+        hands it out with the tasks that draw one.
+    uses_base_design : bool
+        It runs the controller of `base_design`. `twoinertia.reproduce` hands the
+        cases that do not to its workers while it designs that controller.
+
+    ``heavy`` and ``uses_base_design`` only order the work, never change a result.
     """
 
     name: str
@@ -253,6 +257,7 @@ class Case:
     defaults: Mapping[str, Any]
     runner: Runner = field(repr=False, compare=False)
     heavy: bool = field(default=False, compare=False)
+    uses_base_design: bool = field(default=True, compare=False)
 
     def settings(self, **overrides: Any) -> dict[str, Any]:
         """The defaults with ``overrides`` applied and converted to the default's type.
@@ -302,6 +307,7 @@ def data_case(
     compute: DataRun,
     *,
     heavy: bool = False,
+    uses_base_design: bool = True,
 ) -> Case:
     """A case without time-domain traces: identification, model curves, loop analysis.
 
@@ -314,7 +320,7 @@ def data_case(
     compute : callable
         ``compute(params, settings) -> (metrics, settings, data)``; the result's
         `CaseResult.table` is the data.
-    heavy : bool
+    heavy, uses_base_design : bool
         As `Case`.
     """
 
@@ -322,7 +328,9 @@ def data_case(
         metrics, settings, data = compute(params, s)
         return CaseResult(name, figure, {}, metrics, settings, data, primary="data")
 
-    return Case(name, figure, description, defaults, run, heavy=heavy)
+    return Case(
+        name, figure, description, defaults, run, heavy=heavy, uses_base_design=uses_base_design
+    )
 
 
 # --------------------------------------------------------------------------- helpers

@@ -130,6 +130,7 @@ CASES = (
         "the bench (preloaded gear, 20-bit encoders) and the fitted model",
         {"duration_s": 8.0, "amplitude_Nm": 0.05, "period_s": 1.0, "preload_Nm": 0.3, "seed": 0},
         _run,
+        uses_base_design=False,
     ),
 )
 

@@ -121,6 +121,7 @@ CASES = (
         "eps from the encoder angles at separation and contact",
         DEFAULTS,
         _run,
+        uses_base_design=False,
     ),
 )
 

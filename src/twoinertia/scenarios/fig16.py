@@ -82,6 +82,7 @@ CASES = (
             "n_points": 1201,
         },
         _run,
+        uses_base_design=False,
     ),
 )
 
