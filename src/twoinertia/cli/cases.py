@@ -228,6 +228,11 @@ def run_reproduce(args: argparse.Namespace) -> int:
     int
         0, or with ``strict`` 1 when a claim fails (after the report is written).
     """
+    if args.ends_process:
+        # `reproduce` pauses Python's cyclic garbage collector and turns it back on at
+        # the end, which first costs a pass over all the run made (0.09 s): wasted in
+        # a process that ends right after. Off from here, it spares the imports too.
+        gc.disable()
     from twoinertia.reproduce import reproduce
 
     only = None
@@ -249,11 +254,6 @@ def run_reproduce(args: argparse.Namespace) -> int:
     def started(name: str) -> None:
         progress(f"        running case {name} ...")
 
-    if args.ends_process:
-        # `reproduce` pauses Python's cyclic garbage collector and turns it back on
-        # at the end, which first costs a pass over all the run made (0.09 s):
-        # wasted in a process that ends right after.
-        gc.disable()
     payload = reproduce(
         out, only=only, params=params, progress=tick, started=started, workers=workers
     )
