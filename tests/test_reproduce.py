@@ -191,15 +191,20 @@ def test_shared_tasks_start_with_the_largest() -> None:
     assert all(not t.figures for t in order[-2:])  # the light figure-less cases come last
 
 
-def test_the_workers_first_take_the_tasks_that_need_no_design() -> None:
+def test_a_process_without_the_design_takes_only_tasks_that_need_none() -> None:
     # Reference: Case.uses_base_design of the registry (fig04_frf, fig06_backlash and
-    # fig16_models run no controller of base_design).
-    order = rp._design_free_first(rp._largest_first(rp._tasks(list(CASES), FIGURES)))
-    free = [t.cases for t in order if not rp._uses_base_design(t)]
+    # fig16_models run no controller of base_design) and the largest-first order.
+    tasks = rp._largest_first(rp._tasks(list(CASES), FIGURES))
+    taken = [0] * len(tasks)
+    free = []
+    while (i := rp._next_task(tasks, taken, designed=False)) is not None:
+        free.append(tasks[i].cases)
     assert free == [("fig04_frf",), ("fig06_backlash",), ("fig16_models",)]
-    assert [t.cases for t in order[: len(free)]] == free
-    rest = order[len(free) :]
-    assert rest == [t for t in rp._largest_first(order) if t in rest]  # still largest first
+    rest = []
+    while (i := rp._next_task(tasks, taken, designed=True)) is not None:
+        rest.append(tasks[i])
+    assert rest == [t for t in tasks if t.cases not in free]  # the others, largest first
+    assert all(taken)
 
 
 @_needs_fork

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from twoinertia import limits
 from twoinertia.params import ParameterError, PlantParams, check_type
@@ -215,12 +215,30 @@ def _uses_base_design(task: _Task) -> bool:
     return any(CASES[c].uses_base_design for c in task.cases)
 
 
-def _design_free_first(tasks: Sequence[_Task]) -> list[_Task]:
-    """``tasks`` with those that need no base design first (`Case.uses_base_design`), in order.
+class _Flags(Protocol):
+    """One flag per task (a shared `multiprocessing.Array` of bytes, or a list)."""
 
-    The workers take them while the parent designs the controller.
+    def __getitem__(self, i: int) -> int: ...
+    def __setitem__(self, i: int, value: int) -> None: ...
+
+
+_Designed = Callable[[bool], bool | None]
+"""``designed(wait)``: whether this process has the base design (True), has not yet
+(False: ``wait`` blocks until it comes), or will not have it (None)."""
+
+
+def _next_task(tasks: Sequence[_Task], taken: _Flags, designed: bool) -> int | None:
+    """Take the first task nobody has taken that this process can run: its index, or None.
+
+    Without the base design (a worker before the parent's arrives), only the
+    tasks that need none (`Case.uses_base_design`) can run. ``taken`` holds a
+    flag per task, set here; the caller holds its lock.
     """
-    return sorted(tasks, key=_uses_base_design)
+    for i, task in enumerate(tasks):
+        if not taken[i] and (designed or not _uses_base_design(task)):
+            taken[i] = 1
+            return i
+    return None
 
 
 Report = Callable[[str, str], None]
@@ -252,17 +270,17 @@ def _run_all(
 ) -> tuple[dict[str, CaseResult], dict[str, Path]]:
     """Every task once: here, or shared with ``n_proc - 1`` forked children.
 
-    Each process takes the next task from a shared counter, the largest
-    first (`_largest_first`), so that no process is left with a long task
-    at the end while the other waits. The children are forked once
-    scipy.signal is imported and numba's compiler is set up, which every
-    case needs. While the parent then computes the base design (0.3-0.4 s),
-    they import matplotlib and load its fonts (0.3 s), which the parent does
-    at its first figure, and take the tasks that need no design
-    (`_design_free_first`); a child waits for the parent's design before
-    its first task that needs it. Each child sends its progress as it goes
-    and, at the end, its results (pickled) and paths. A child's failure is
-    raised here with its traceback.
+    Each process takes the next task nobody has taken (`_next_task`, shared
+    flags), the largest first (`_largest_first`), so that no process is left
+    with a long task at the end while the other waits. The children are forked once
+    scipy.signal and matplotlib are imported (with its fonts) and numba's
+    compiler is set up, which every process needs (imported once, before the
+    fork, they cost the least CPU). While the parent then computes the base
+    design (0.3-0.4 s), the children take the tasks that need none; a child
+    takes the others once the parent's design has come, and waits for it when
+    only those are left. Each child sends its progress as it goes and,
+    at the end, its results (pickled) and paths. A child's failure is raised
+    here with its traceback.
     """
     results: dict[str, CaseResult] = {}
     paths: dict[str, Path] = {}
@@ -278,39 +296,45 @@ def _run_all(
     from twoinertia.plots.style import warm_up
 
     initialise()
-    tasks = _design_free_first(_largest_first(tasks))
+    warm_up()
+    tasks = _largest_first(tasks)
     ctx = multiprocessing.get_context("fork")
-    counter = ctx.Value("i", 0)
+    taken = ctx.Array("b", len(tasks))  # 1: a process has the task
+
+    def take(designed: bool) -> int | None:
+        with taken.get_lock():
+            return _next_task(tasks, taken, designed)
 
     def share(
-        rep: Report, ready: Callable[[_Task], bool] = lambda task: True
+        rep: Report, designed: _Designed = lambda wait: True
     ) -> tuple[dict[str, CaseResult], dict[str, Path]]:
         mine: tuple[dict[str, CaseResult], dict[str, Path]] = ({}, {})
         while True:
-            with counter.get_lock():
-                i = counter.value
-                counter.value += 1
-            if i >= len(tasks) or not ready(tasks[i]):
+            have = designed(False)
+            i = None if have is None else take(have)
+            if i is None and have is False:  # what is left needs the design: wait for it
+                have = designed(True)
+                i = None if have is None else take(True)
+            if i is None:
                 return mine
             r, p = _run_task(tasks[i], params, out, rep)
             mine[0].update(r)
             mine[1].update(p)
 
     def child(conn: Connection, design: Connection) -> None:
-        adopted: list[bool] = []  # [True] once the parent's design is here, [False] if it failed
+        status = ["pending"]  # then "adopted", or "failed": the parent raises its error
 
-        def ready(task: _Task) -> bool:
-            """Whether ``task`` can run: the parent's design is awaited first if it needs it."""
-            if not adopted and _uses_base_design(task):
+        def designed(wait: bool) -> bool | None:
+            """True once the parent's design is adopted, False before, None if it failed."""
+            if status[0] == "pending" and (wait or design.poll()):
                 given = design.recv()
                 if given is not None:
                     adopt_base_design(params, given)
-                adopted.append(given is not None)  # None: the parent raises its error
-            return not adopted or adopted[0]
+                status[0] = "failed" if given is None else "adopted"
+            return {"pending": False, "adopted": True, "failed": None}[status[0]]
 
         try:
-            warm_up()
-            conn.send(("result", share(lambda kind, msg: conn.send((kind, msg)), ready)))
+            conn.send(("result", share(lambda kind, msg: conn.send((kind, msg)), designed)))
         except BaseException:
             conn.send(("error", traceback.format_exc()))
         finally:
