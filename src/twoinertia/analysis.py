@@ -778,16 +778,11 @@ def step_response(
     A, B, C, D = loop.closed_loop()
     y = np.empty((n, 2))
     nx = A.shape[0]
+    # writable copies for the kernel: the loop's matrices are read-only
     _simulate_siso_input(
-        np.array(A, order="C"),
-        B[:, 0].copy(),
-        np.array(C, order="C"),
-        D[:, 0].copy(),
-        ref,
-        np.zeros(nx),
-        np.zeros(nx),
-        y,
-    )  # fmt: skip  (writable copies: the loop's matrices are read-only)
+        np.array(A, order="C"), B[:, 0].copy(), np.array(C, order="C"), D[:, 0].copy(),
+        ref, np.zeros(nx), np.zeros(nx), y,
+    )  # fmt: skip
     t = np.arange(n) * dt
     T_s, T_M = y[:, 0], y[:, 1]
     finite = bool(np.all(np.isfinite(y)))

@@ -272,15 +272,15 @@ def _run_all(
 
     Each process takes the next task nobody has taken (`_next_task`, shared
     flags), the largest first (`_largest_first`), so that no process is left
-    with a long task at the end while the other waits. The children are forked once
-    scipy.signal and matplotlib are imported (with its fonts) and numba's
-    compiler is set up, which every process needs (imported once, before the
-    fork, they cost the least CPU). While the parent then computes the base
-    design (0.3-0.4 s), the children take the tasks that need none; a child
-    takes the others once the parent's design has come, and waits for it when
-    only those are left. Each child sends its progress as it goes and,
-    at the end, its results (pickled) and paths. A child's failure is raised
-    here with its traceback.
+    with a long task at the end while the other waits. The children are
+    forked once scipy.signal and matplotlib (with its fonts) are imported
+    and numba's compiler is set up, which every process needs: loaded once,
+    before the fork, they cost the least CPU. While the parent then computes
+    the base design (0.3-0.4 s), the children take the tasks that need none;
+    a child takes the others once the parent's design has come, and waits
+    for it when only those are left. Each child sends its progress as it
+    goes and, at the end, its results (pickled) and paths. A child's
+    failure is raised here with its traceback.
     """
     results: dict[str, CaseResult] = {}
     paths: dict[str, Path] = {}
