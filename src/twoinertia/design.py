@@ -74,6 +74,7 @@ __all__ = [
     "evaluate_design",
     "ideal_loop",
     "ideal_variant",
+    "pole_placement_beside",
     "pole_placement_summary",
 ]
 
@@ -682,6 +683,39 @@ def design_summary(
     return out
 
 
+def pole_placement_beside(
+    design: ControllerDesign, params: PlantParams, criteria: DesignCriteria
+) -> ControllerDesign:
+    """The paper's pole placement (``method="pole_placement"``) for the loop of ``design``.
+
+    Same plant ``params``, sampling period, delay and velocity estimator, and
+    the same ``criteria`` for its velocity loop: what ``design`` is compared
+    with (`pole_placement_summary`, the Fig. 7 case).
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The design whose loop is kept.
+    params : PlantParams
+        The plant.
+    criteria : DesignCriteria
+        The criteria.
+
+    Raises
+    ------
+    DesignError
+        If the paper's rule finds no stable design.
+    """
+    return design_controller(
+        params,
+        dt=design.dt,
+        delay=design.delay,
+        criteria=criteria,
+        method="pole_placement",
+        velocity=design.velocity,
+    )
+
+
 def pole_placement_summary(
     design: ControllerDesign,
     params: PlantParams | None = None,
@@ -689,9 +723,8 @@ def pole_placement_summary(
 ) -> dict[str, Any]:
     """The paper's pole-placement design beside ``design``: its settings, steps and margins.
 
-    Designed by ``design_controller(..., method="pole_placement")`` for the same
-    plant, sampling period, delay and velocity estimator, and evaluated against
-    the same criteria; JSON-ready.
+    Designed by `pole_placement_beside` and evaluated against the same
+    criteria; JSON-ready.
 
     Parameters
     ----------
@@ -712,14 +745,7 @@ def pole_placement_summary(
     params = params or design.nominal
     c = criteria or DesignCriteria()
     try:
-        pp = design_controller(
-            params,
-            dt=design.dt,
-            delay=design.delay,
-            criteria=c,
-            method="pole_placement",
-            velocity=design.velocity,
-        )
+        pp = pole_placement_beside(design, params, c)
     except DesignError as exc:
         return {"error": str(exc)}
     pev = evaluate_design(pp, params, c)

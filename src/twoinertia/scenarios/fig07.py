@@ -74,7 +74,7 @@ def _evaluation(prefix: str, ev: Any) -> dict[str, float]:
 def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
     # The loop analysis is imported when the case runs (python-control, scipy).
     from twoinertia.analysis import linear_loop, loop_report
-    from twoinertia.design import DesignCriteria, design_controller, evaluate_design
+    from twoinertia.design import DesignCriteria, evaluate_design, pole_placement_beside
 
     design = base_design(params)
     linear = params.replace(eps=0.0)
@@ -101,7 +101,7 @@ def _run(params: PlantParams, s: dict[str, Any]) -> DataResult:
         "max_overshoot_pct": c.max_overshoot_pct,
         **_evaluation("", evaluate_design(design, params, c)),
     }
-    pp = design_controller(params, delay=design.delay, method="pole_placement", criteria=c)
+    pp = pole_placement_beside(design, params, c)
     metrics.update(
         {"pp_f_vel_Hz": pp.f_vel_Hz, "pp_f_torque_Hz": pp.f_torque_Hz}
         | _evaluation("pp_", evaluate_design(pp, params, c))
