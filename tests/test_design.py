@@ -24,10 +24,12 @@ from twoinertia.design import (
     design_summary,
     evaluate_design,
     ideal_variant,
+    pole_placement_beside,
     pole_placement_summary,
 )
 from twoinertia.errors import DesignError, ParameterError
 from twoinertia.params import PlantParams
+from twoinertia.sensors import VelocityEstimator
 
 CRITERIA = DesignCriteria()
 OTHER = PlantParams(J_M=1.6e-3, J_L=2.4e-3, D_M=1.5e-2, D_L=5e-3, K=150.0, eps=4e-3)
@@ -101,6 +103,15 @@ def test_the_paper_s_pole_placement_is_available_and_reported(design: Controller
     s = pole_placement_summary(design)
     assert s["f_torque_Hz"] == pp.f_torque_Hz
     assert set(s["step"]) == {"overshoot_pct", "settling_time_s", "peak_T_M_Nm"}
+
+
+def test_the_pole_placement_beside_a_design_keeps_its_loop() -> None:
+    # Reference: the loop of the design compared with (its sampling period, delay and
+    # velocity estimator), which the Fig. 7 case once replaced by the defaults.
+    d = design_controller(TABLE_I, dt=2.5e-4, delay=False, velocity=VelocityEstimator("ideal"))
+    pp = pole_placement_beside(d, TABLE_I, CRITERIA)
+    assert (pp.dt, pp.delay, pp.velocity) == (d.dt, d.delay, d.velocity)
+    assert pp.torque_zeta == 1.0  # the paper's rule
 
 
 def test_summary_has_the_keys_a_drive_engineer_reads(design: ControllerDesign) -> None:
