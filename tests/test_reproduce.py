@@ -139,6 +139,16 @@ import json, multiprocessing, os, sys
 import twoinertia.reproduce as rp
 from twoinertia.reproduce import reproduce
 ONLY = {_THREE_TASKS!r}
+
+def print_outcome(error_type, **kwargs):
+    # reproduce("r", **kwargs): the message of the error_type it raised (or None) and
+    # the worker processes left behind, as JSON
+    try:
+        reproduce("r", **kwargs)
+        error = None
+    except error_type as exc:
+        error = str(exc)
+    print(json.dumps({{"error": error, "left": len(multiprocessing.active_children())}}))
 """
 
 
@@ -249,12 +259,7 @@ def test_a_task_failing_in_a_worker_is_raised_here(tmp_path: Path) -> None:
             raise ValueError("broken case in the worker")
 
         rp._run_task = run_or_fail
-        try:
-            reproduce("r", only=ONLY[:2], workers=2)
-            error = None
-        except RuntimeError as exc:
-            error = str(exc)
-        print(json.dumps({"error": error, "left": len(multiprocessing.active_children())}))
+        print_outcome(RuntimeError, only=ONLY[:2], workers=2)
         """,
         tmp_path,
     )
@@ -267,19 +272,17 @@ def test_a_task_failing_here_still_collects_the_workers(tmp_path: Path) -> None:
     out = _in_fresh_python(
         """
         parent, run_task = os.getpid(), rp._run_task
+        taken = multiprocessing.get_context("fork").Event()
 
         def fail_here(task, params, out, report):
             if os.getpid() == parent:
+                taken.set()
                 raise ValueError("broken case here")
+            assert taken.wait(timeout=120)  # the parent surely takes a task, and fails
             return run_task(task, params, out, report)
 
         rp._run_task = fail_here
-        try:
-            reproduce("r", only=ONLY, workers=2)
-            error = None
-        except ValueError as exc:
-            error = str(exc)
-        print(json.dumps({"error": error, "left": len(multiprocessing.active_children())}))
+        print_outcome(ValueError, only=ONLY, workers=2)
         """,
         tmp_path,
     )
@@ -288,13 +291,13 @@ def test_a_task_failing_here_still_collects_the_workers(tmp_path: Path) -> None:
 
 @_needs_fork
 def test_the_workers_are_handed_the_parent_s_design(tmp_path: Path) -> None:
-    # Both tasks need the base design; the parent runs its own only once the worker
-    # has taken the other (an event), so a worker surely runs one. Reference: the
-    # design search itself, which must run in the parent alone.
+    # Both tasks need the base design; neither process runs its task before the other
+    # has taken one (a barrier), so a worker surely runs one. Reference: the design
+    # search itself, which must run in the parent alone.
     out = _in_fresh_python(
         """
         import twoinertia.design as design
-        parent, taken = os.getpid(), multiprocessing.get_context("fork").Event()
+        parent, both = os.getpid(), multiprocessing.get_context("fork").Barrier(2)
         run_task, design_controller = rp._run_task, design.design_controller
 
         def counted(*args, **kwargs):
@@ -303,10 +306,7 @@ def test_the_workers_are_handed_the_parent_s_design(tmp_path: Path) -> None:
             return design_controller(*args, **kwargs)
 
         def run_after_the_worker(task, params, out, report):
-            if os.getpid() == parent:
-                assert taken.wait(timeout=120)
-            else:
-                taken.set()
+            both.wait(timeout=120)
             with open("ran.txt", "a") as f:
                 f.write(f"{os.getpid()} {task.cases[0]}\\n")
             return run_task(task, params, out, report)
@@ -334,12 +334,7 @@ def test_a_failed_design_in_the_parent_is_raised_and_ends_the_workers(tmp_path: 
             raise DesignError("no design for this plant")
 
         rp.base_design = fail
-        try:
-            reproduce("r", only=ONLY, workers=2)
-            error = None
-        except DesignError as exc:
-            error = str(exc)
-        print(json.dumps({"error": error, "left": len(multiprocessing.active_children())}))
+        print_outcome(DesignError, only=ONLY, workers=2)
         """,
         tmp_path,
     )
