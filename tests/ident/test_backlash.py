@@ -157,3 +157,15 @@ def test_result_serialises_to_json(trace):
     d = json.loads(json.dumps(identify_backlash(trace[0]).to_dict()))
     assert isinstance(d["eps"], float) and isinstance(d["eps_std"], float)
     assert d["n_traversals"] == 12 and len(d["traversals"]) == 12
+
+
+def test_the_result_reads_its_values_from_the_chosen_estimate(trace):
+    # Reference: BacklashResult's contract, the chosen method's BacklashEstimate.
+    res = identify_backlash(trace[0], method="integral")
+    est = res.estimates["integral"]
+    assert res.chosen is est
+    assert (res.eps, res.eps_std, res.eps_ci) == (est.eps, est.eps_std, est.ci)
+    assert (res.n_traversals, res.n_rejected) == (est.n_traversals, est.n_rejected)
+    assert res.traversals is est.traversals
+    with pytest.raises(ValueError, match="method 'contact' has no estimate"):
+        type(res)(method="contact", levels=res.levels, estimates=res.estimates)
